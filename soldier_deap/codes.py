@@ -1,0 +1,68 @@
+"""Constants and code tables shared by the arena, the programs and both engines.
+
+Everything here is a plain integer or a tuple of them, so that the numba
+kernels can use the same numbers as the readable reference engine.
+"""
+
+SIZE = 21
+"""Cells on a side of every map (RULES section 1)."""
+
+FLOOR = 0
+WALL = 1
+"""Codes of a map's grid array (``uint8``)."""
+
+# Directions are numbered 1..8 clockwise from north, as MY_DIRECTION returns
+# them (RULES section 2); index 0 is unused so that a direction is its own index.
+DIRECTION_NAMES = ("", "N", "NE", "E", "SE", "S", "SW", "W", "NW")
+DX = (0, 0, 1, 1, 1, 0, -1, -1, -1)
+DY = (0, -1, -1, 0, 1, 1, 1, 0, -1)
+
+
+def turn(direction, steps):
+    """Return the direction ``steps`` eighths of a turn clockwise of ``direction``.
+
+    ``direction`` is in 1..8; ``steps`` is any integer (negative turns left).
+    """
+    return (direction - 1 + steps) % 8 + 1
+
+
+HEALTHY = 0
+INJURED = 1
+DEAD = 2
+"""Health of a soldier: the number of hits it has taken (RULES section 4)."""
+
+# The action a run of the program chose (RULES section 5).
+NOTHING = 0
+MOVE_FORWARD = 1
+MOVE_BACKWARD = 2
+MOVE_LEFT = 3
+MOVE_RIGHT = 4
+UNDO_MOVE = 5
+SHOOT = 6
+MOVE_TO_IHB = 7
+MOVE_TO_IWG = 8
+MOVE_TO_CELL = 9
+"""MOVE_TO_CELL is the typed set's MOVE_TO(cell): one path step to a given cell."""
+
+ACTION_NAMES = (
+    "NOTHING",
+    "MOVE_FORWARD",
+    "MOVE_BACKWARD",
+    "MOVE_LEFT",
+    "MOVE_RIGHT",
+    "UNDO_MOVE",
+    "SHOOT",
+    "MOVE_TO_IHB",
+    "MOVE_TO_IWG",
+    "MOVE_TO_CELL",
+)
+
+# The relative direction (in eighths clockwise of the facing) of each
+# facing-relative move.
+MOVE_TURNS = {MOVE_FORWARD: 0, MOVE_RIGHT: 2, MOVE_BACKWARD: 4, MOVE_LEFT: 6}
+
+NO_CELL = -1
+"""A cell index that names no cell (empty stack top, no safe cell, ...)."""
+
+RECENT_STEPS = 5
+"""'Recently' of the contexts of RULES section 9: within the last 5 steps."""

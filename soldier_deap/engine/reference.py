@@ -1,0 +1,322 @@
+"""The reference engine: one battle at a time, in plain Python (RULES sections 4-6, 11).
+
+This module is the readable statement of the battle. Programs are DEAP trees
+compiled by ``gp.compile`` into closures (:mod:`soldier_deap.engine.closures`);
+the arena's look-up tables answer every question of sight and paths. The fast
+engine must agree with this one battle by battle, so the order of random draws
+is part of the rules here (``docs/engine.md``):
+
+1. placement: the bad soldier's cell (drawn again while it has no hidden
+   cell), its facing, the good soldier's cell among the hidden ones, its facing;
+2. in each step, the DO nodes of random mode as the program reaches them;
+3. in each step's shoot phase, the good soldier's hit roll, then the bad
+   soldier's; a shooter that cannot see its target draws nothing.
+"""
+
+from deap import gp
+
+from soldier_deap import codes
+from soldier_deap.engine.closures import ActionTaken
+from soldier_deap.records import BattleRecord
+from soldier_deap.rng import BattleStream
+from soldier_deap.rules import DEFAULT_RULES
+
+
+class GoodSoldier:
+    """The state of the evolved soldier (RULES section 4)."""
+
+    def __init__(self, cell, facing, rules):
+        self.cell = cell
+        self.facing = facing
+        self.health = codes.HEALTHY
+        self.seen = False
+        self.hurt_it = False
+        self.enemy_cell = codes.NO_CELL  # as last seen; R0, R1 hold its x, y
+        self.registers = [0.0] * rules.registers
+        self.ihb = []  # IHaveBeen, top last
+        self.iwg = []  # IWannaGo, top last
+        self.last_left = codes.NO_CELL  # the cell left on the last move that happened
+        self.heard_step = None  # step it last heard the enemy shoot
+        self.heard_direction = 0  # direction towards the shot then, 1..8
+        self.visited = {cell}
+
+
+class BadSoldier:
+    """The scripted soldier (RULES section 6): it turns to shots and fires on sight."""
+
+    def __init__(self, cell, facing):
+        self.cell = cell
+        self.facing = facing
+        self.health = codes.HEALTHY
+        self.heard_direction = 0  # towards the good soldier's shot of the step before
+
+
+class Battle:
+    """One battle on ``arena`` under ``rules``, with the stream of ``(seed, index)``.
+
+    ``programs`` is a list of compiled programs (one per gene) and ``selector``
+    a function of the battle returning the index of the gene to run this step
+    (``None``: always the first). Call :meth:`play` once.
+    """
+
+    def __init__(self, programs, arena, rules=DEFAULT_RULES, seed=0, index=0, selector=None):
+        self.arena = arena
+        self.rules = rules
+        self.programs = programs
+        self.selector = selector
+        self.index = index
+        self.stream = BattleStream(seed, index)
+        self.t = 0
+        self.adfs = ()
+        self.gene = 0
+        self.good, self.bad = self._place()
+
+    def _place(self):
+        arena, stream = self.arena, self.stream
+        while True:
+            bad_cell = stream.below(arena.n)
+            if arena.hidden_start[bad_cell + 1] > arena.hidden_start[bad_cell]:
+                break
+        bad_facing = 1 + stream.below(8)
+        start, stop = arena.hidden_start[bad_cell], arena.hidden_start[bad_cell + 1]
+        good_cell = int(arena.hidden_cells[start + stream.below(int(stop - start))])
+        good_facing = 1 + stream.below(8)
+        return GoodSoldier(good_cell, good_facing, self.rules), BadSoldier(
+            int(bad_cell), bad_facing
+        )
+
+    # -- what the program's nodes ask (see closures.py) ----------------------
+
+    def good_xy(self):
+        """The good soldier's ``(x, y)``."""
+        x, y = self.arena.cell_xy[self.good.cell]
+        return int(x), int(y)
+
+    def good_sees(self):
+        """Whether the good soldier sees the bad one, with its facing as it is now."""
+        return bool(self.arena.sees[self.good.facing - 1, self.good.cell, self.bad.cell])
+
+    def bad_sees(self):
+        """Whether the bad soldier sees the good one."""
+        return bool(self.arena.sees[self.bad.facing - 1, self.bad.cell, self.good.cell])
+
+    def look(self):
+        """The good soldier looks: on seeing the enemy it remembers it in R0..R2."""
+        if not self.good_sees():
+            return False
+        good, bad = self.good, self.bad
+        good.seen = True
+        good.enemy_cell = bad.cell
+        x, y = self.arena.cell_xy[bad.cell]
+        good.registers[0] = float(x)
+        good.registers[1] = float(y)
+        good.registers[2] = float(bad.facing)
+        return True
+
+    def turn(self, eighths):
+        """Turn by ``eighths`` clockwise, look, and return 1.0 if it now sees the enemy."""
+        self.good.facing = codes.turn(self.good.facing, eighths)
+        return 1.0 if self.look() else 0.0
+
+    def turn_to(self, cell):
+        """Face ``cell`` (no turn for no cell or its own), look, return 1.0 if it sees."""
+        if cell != codes.NO_CELL and cell != self.good.cell:
+            self.good.facing = int(self.arena.toward[self.good.cell, cell])
+        return 1.0 if self.look() else 0.0
+
+    def wall_distance(self, relative):
+        """Floor cells before the wall in the relative direction ``relative``."""
+        direction = codes.turn(self.good.facing, relative)
+        return int(self.arena.wall_dist[self.good.cell, direction - 1])
+
+    def target_cell(self, relative, distance):
+        """The cell ``distance`` along the ray in ``relative``, stopped before a wall."""
+        direction = codes.turn(self.good.facing, relative)
+        return int(self.arena.ray_cell[self.good.cell, direction - 1, distance])
+
+    def safe_cell(self):
+        """PUSH_SAFE_POSITION's cell, or no cell if never seen or none is safe."""
+        if not self.good.seen:
+            return codes.NO_CELL
+        return int(self.arena.safe_cell[self.good.cell, self.good.enemy_cell])
+
+    def enemy_last_seen(self):
+        """The enemy's cell when last seen, or no cell."""
+        return self.good.enemy_cell
+
+    def push(self, stack, cell):
+        """Push ``cell`` (not no cell); a full stack drops its oldest cell."""
+        if cell == codes.NO_CELL:
+            return
+        if len(stack) >= self.rules.stack_size:
+            del stack[0]
+        stack.append(cell)
+
+    @staticmethod
+    def top(stack):
+        """The top cell of a stack, or no cell when it is empty."""
+        return stack[-1] if stack else codes.NO_CELL
+
+    def distance_to(self, cell):
+        """Euclidean distance from the good soldier to ``cell``; 0.0 for no cell."""
+        if cell == codes.NO_CELL:
+            return 0.0
+        return self.arena.distance(self.good.cell, cell)
+
+    def close(self, cell):
+        """Whether ``cell`` is at distance < 2 (standing on it included)."""
+        return cell != codes.NO_CELL and self.distance_to(cell) < 2.0
+
+    # -- a step ----------------------------------------------------------------
+
+    def _good_decides(self):
+        """Run the program once; return ``(action, target cell of the typed MOVE_TO)``."""
+        self.look()
+        self.gene = self.selector(self) if self.selector is not None else 0
+        try:
+            self.programs[self.gene](self)
+        except ActionTaken as taken:
+            return taken.action, taken.cell
+        return codes.NOTHING, codes.NO_CELL
+
+    def _move_target(self, action, cell):
+        """The cell a move action of the good soldier goes to, or no cell if it is no
+        legal move (judged on the cells at the start of the step).
+        """
+        good, arena = self.good, self.arena
+        if action in codes.MOVE_TURNS:
+            direction = codes.turn(good.facing, codes.MOVE_TURNS[action])
+            target = int(arena.step_to[good.cell, direction - 1])
+        elif action == codes.UNDO_MOVE:
+            target = good.last_left
+        elif action in (codes.MOVE_TO_IHB, codes.MOVE_TO_IWG, codes.MOVE_TO_CELL):
+            if action == codes.MOVE_TO_IHB:
+                cell = self.top(good.ihb)
+            elif action == codes.MOVE_TO_IWG:
+                cell = self.top(good.iwg)
+            if cell == codes.NO_CELL or cell == good.cell:
+                return codes.NO_CELL
+            direction = int(arena.next_step[good.cell, cell])
+            target = int(arena.step_to[good.cell, direction - 1])
+        else:
+            return codes.NO_CELL
+        if target == self.bad.cell:
+            return codes.NO_CELL
+        return target
+
+    def _hit(self, shooter_cell, target_cell, shooter_injured, target_moving):
+        p = self.rules.hit_probability(
+            self.arena.distance(shooter_cell, target_cell), shooter_injured, target_moving
+        )
+        return self.stream.uniform() < p
+
+    def step(self):
+        """Play step ``self.t + 1``; return the step's events as a dict."""
+        self.t += 1
+        good, bad, arena = self.good, self.bad, self.arena
+        # 1. decide, both on the state at the start of the step
+        action, cell = self._good_decides()
+        target = self._move_target(action, cell)
+        good_moving = target != codes.NO_CELL
+        if bad.heard_direction:
+            bad.facing = bad.heard_direction
+        bad_shoots = bool(arena.sees[bad.facing - 1, bad.cell, good.cell])
+        good_shoots = action == codes.SHOOT
+        # 2. shoot: both shots at once, good's roll first
+        good_hit = bad_hit = False
+        if good_shoots and self.good_sees():
+            good_hit = self._hit(good.cell, bad.cell, good.health == codes.INJURED, False)
+        if bad_shoots:
+            bad_hit = self._hit(bad.cell, good.cell, bad.health == codes.INJURED, good_moving)
+        if good_hit:
+            bad.health += 1
+            good.hurt_it = True
+        if bad_hit:
+            good.health += 1
+        # 3. move
+        shot_from = good.cell
+        if good_moving and good.health < codes.DEAD:
+            good.last_left = good.cell
+            good.cell = target
+            good.visited.add(target)
+        # 4. hear
+        bad.heard_direction = int(arena.toward[bad.cell, shot_from]) if good_shoots else 0
+        if bad_shoots:
+            good.heard_step = self.t
+            good.heard_direction = int(arena.toward[good.cell, bad.cell])
+        return {
+            "step": self.t,
+            "gene": self.gene,
+            "action": codes.ACTION_NAMES[action],
+            "moved": good_moving and good.health < codes.DEAD,
+            "good_shot": good_shoots,
+            "bad_shot": bad_shoots,
+            "good_hit": good_hit,
+            "bad_hit": bad_hit,
+            **self.snapshot(),
+        }
+
+    def snapshot(self):
+        """The positions, facings and health of both soldiers, JSON-ready."""
+        good, bad = self.good, self.bad
+        gx, gy = self.good_xy()
+        bx, by = (int(v) for v in self.arena.cell_xy[bad.cell])
+        return {
+            "good": [gx, gy, good.facing, good.health],
+            "bad": [bx, by, bad.facing, bad.health],
+            "ihb": len(good.ihb),
+            "iwg": len(good.iwg),
+        }
+
+    def play(self, trajectory=False):
+        """Play the battle to its end and return its :class:`BattleRecord`."""
+        events = [{"step": 0, **self.snapshot()}] if trajectory else None
+        while self.t < self.rules.steps:
+            event = self.step()
+            if trajectory:
+                events.append(event)
+            if self.good.health >= codes.DEAD or self.bad.health >= codes.DEAD:
+                break
+        good, bad = self.good, self.bad
+        return BattleRecord(
+            battle=self.index,
+            found=good.seen,
+            hits_given=bad.health,
+            hits_taken=good.health,
+            win=bad.health >= codes.DEAD,
+            loss=good.health >= codes.DEAD,
+            steps=self.t,
+            cells=len(good.visited),
+            trajectory=events,
+        )
+
+
+def compile_program(tree, pset):
+    """Compile a program tree of ``pset`` into a callable of a :class:`Battle`."""
+    return gp.compile(tree, pset)
+
+
+def play_reference(
+    trees,
+    pset,
+    arena,
+    rules=DEFAULT_RULES,
+    seed=0,
+    battles=1000,
+    selector=None,
+    trajectory=False,
+):
+    """Play battles of one behaviour with the reference engine.
+
+    ``trees`` is one program tree or a list of them (the genes of a contextual
+    individual, with ``selector`` choosing one each step). ``battles`` is a
+    count (battles ``0..battles-1``) or an iterable of battle indices.
+    Returns a list of :class:`BattleRecord`, one per battle, in order.
+    """
+    if isinstance(trees, gp.PrimitiveTree):
+        trees = [trees]
+    programs = [compile_program(tree, pset) for tree in trees]
+    indices = range(battles) if isinstance(battles, int) else battles
+    return [
+        Battle(programs, arena, rules, seed, int(i), selector).play(trajectory) for i in indices
+    ]

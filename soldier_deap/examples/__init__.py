@@ -1,0 +1,1 @@
+"""The example behaviours shipped with the package (``*.txt`` behaviour files)."""

@@ -1,0 +1,1 @@
+"""Programs: the primitive sets and behaviour lines."""
