@@ -1,4 +1,4 @@
-"""The ``soldier-deap`` command: ``test``, ``maps`` and ``show``.
+"""The ``soldier-deap`` command: ``evolve``, ``test``, ``maps`` and ``show``.
 
 ``soldier-deap test PROGRAM_FILE`` is the paper's test program: it plays many
 battles of one behaviour (on battle indices no evolution run trains on,
@@ -112,6 +112,14 @@ def _cmd_maps(args):
     return 0
 
 
+def _cmd_evolve(args):
+    from soldier_deap.evolution.run import run
+
+    result = run(args)
+    print(f"best program saved in {result.get('best_file')}; run folder {result['folder']}")
+    return 0
+
+
 def _cmd_show(args):
     behaviour = load_behaviour(args.program)
     print(f"# set: {behaviour.set_name}")
@@ -144,6 +152,14 @@ def build_parser():
     maps.add_argument("name", nargs="?", help="a shipped map name or a map file")
     maps.set_defaults(run=_cmd_maps)
 
+    evolve = sub.add_parser(
+        "evolve", help="evolve a behaviour (GP), test its best soldier, plot the run"
+    )
+    from soldier_deap.evolution.run import add_run_arguments
+
+    add_run_arguments(evolve)
+    evolve.set_defaults(run=_cmd_evolve)
+
     show = sub.add_parser("show", help="print a behaviour's program(s)")
     show.add_argument("program")
     show.set_defaults(run=_cmd_show)
@@ -156,6 +172,9 @@ def main(argv=None):
     try:
         return args.run(args)
     except (MapError, ProgramSyntaxError, BehaviourFileError, FileNotFoundError) as error:
+        print(f"soldier-deap: error: {error}", file=sys.stderr)
+        return 2
+    except ValueError as error:  # checkpoints and settings: the message names the value
         print(f"soldier-deap: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
