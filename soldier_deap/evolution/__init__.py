@@ -1,0 +1,1 @@
+"""Evolution: DEAP toolboxes, operators, evaluation, the generational loop, checkpoints."""

@@ -1,0 +1,140 @@
+"""Checkpoints: the whole state of a run as one JSON file, written atomically.
+
+A checkpoint is not a pickle: programs are their behaviour lines (read back
+by the parser, never by ``eval``), fitnesses and tallies are numbers, the
+random state is the list of ``random.getstate()``. A digest over the content
+detects a damaged file, and a ``format`` field a foreign one; either is
+refused with a :class:`CheckpointError` that names the file.
+"""
+
+import hashlib
+import json
+import os
+
+from deap import tools
+
+from soldier_deap import scores
+from soldier_deap.evolution.algorithms import RunState, logbook_entries, new_logbook
+from soldier_deap.programs.parse import ProgramSyntaxError, parse_program
+
+FORMAT = "soldier-deap-checkpoint"
+VERSION = 1
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be used; the message names the file and the reason."""
+
+
+def _digest(body):
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _individual(entry, individual, pset):
+    tree = individual(parse_program(entry["program"], pset))
+    if entry.get("fitness") is not None:
+        tree.fitness.values = tuple(entry["fitness"])
+    tree.tally = scores.Tally(**entry["tally"]) if entry.get("tally") else None
+    return tree
+
+
+def _entry(ind):
+    return {
+        "program": str(ind),
+        "fitness": list(ind.fitness.values) if ind.fitness.valid else None,
+        "tally": ind.tally.to_dict() if getattr(ind, "tally", None) is not None else None,
+    }
+
+
+def state_to_json(state, meta):
+    """Return the JSON-ready dict of ``state``; ``meta`` (JSON-ready) describes the run."""
+    version, internal, gauss = state.random_state
+    body = {
+        "format": FORMAT,
+        "version": VERSION,
+        "meta": meta,
+        "generation": state.generation,
+        "elapsed": state.elapsed,
+        "population": [_entry(ind) for ind in state.population],
+        "hall_of_fame": {
+            "maxsize": state.hall_of_fame.maxsize,
+            "items": [_entry(ind) for ind in state.hall_of_fame],
+        },
+        "logbook": logbook_entries(state.logbook),
+        "random_state": [version, list(internal), gauss],
+        "extra": state.extra,
+    }
+    return {**body, "digest": _digest(body)}
+
+
+def save_checkpoint(path, state, meta):
+    """Write ``state`` to ``path`` atomically (temporary file, fsync, rename)."""
+    path = os.fspath(path)
+    data = json.dumps(state_to_json(state, meta))
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w", encoding="utf-8") as handle:
+        handle.write(data)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)
+
+
+def read_checkpoint(path):
+    """Read and verify a checkpoint file; return its JSON dict.
+
+    Raises :class:`CheckpointError` for a missing, damaged or foreign file.
+    """
+    path = os.fspath(path)
+    try:
+        with open(path, encoding="utf-8") as handle:
+            data = json.load(handle)
+    except FileNotFoundError:
+        raise CheckpointError(f"{path}: no such checkpoint file") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+        raise CheckpointError(f"{path}: not a checkpoint (damaged JSON: {error})") from None
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise CheckpointError(f"{path}: not a soldier-deap checkpoint (no format {FORMAT!r})")
+    if data.get("version") != VERSION:
+        raise CheckpointError(
+            f"{path}: checkpoint version {data.get('version')!r}, this program reads {VERSION}"
+        )
+    body = {k: v for k, v in data.items() if k != "digest"}
+    if data.get("digest") != _digest(body):
+        raise CheckpointError(f"{path}: checkpoint is damaged (its digest does not match)")
+    return data
+
+
+def load_checkpoint(path, toolbox):
+    """Return ``(RunState, meta)`` of a checkpoint, its programs parsed for ``toolbox.pset``.
+
+    Raises :class:`CheckpointError` naming the file when it cannot be used.
+    """
+    data = read_checkpoint(path)
+    individual = toolbox.individual_from
+    pset = toolbox.pset
+    try:
+        population = [_individual(e, individual, pset) for e in data["population"]]
+        hof = tools.HallOfFame(data["hall_of_fame"]["maxsize"])
+        items = [_individual(e, individual, pset) for e in data["hall_of_fame"]["items"]]
+        # Insert worst first: HallOfFame places an equal-fitness newcomer ahead,
+        # so this rebuilds the original order of ties.
+        for ind in reversed(items):
+            hof.insert(ind)
+        logbook = new_logbook()
+        for entry in data["logbook"]:
+            logbook.record(**entry)
+        version, internal, gauss = data["random_state"]
+        state = RunState(
+            data["generation"],
+            population,
+            hof,
+            logbook,
+            (version, tuple(internal), gauss),
+            data["elapsed"],
+            data.get("extra", {}),
+        )
+    except ProgramSyntaxError as error:
+        raise CheckpointError(f"{path}: a program does not fit this run: {error}") from None
+    except (KeyError, TypeError, ValueError) as error:
+        raise CheckpointError(f"{path}: checkpoint content is malformed ({error!r})") from None
+    return state, data["meta"]

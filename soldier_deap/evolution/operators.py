@@ -1,0 +1,77 @@
+"""Variation operators for soldier programs, in DEAP's style.
+
+Each operator is a small function that changes its arguments in place and
+returns them as a tuple, as DEAP's ``gp.cxOnePoint`` and ``gp.mutUniform`` do.
+They differ from DEAP's in two ways that soldier programs need: the RETURN root
+is never replaced (it is the only node of its type), and every changed tree is
+repaired (an ADF call that lands in an ADF body becomes 0.0, RULES 7). Size
+limits are added with DEAP's own ``gp.staticLimit`` (see :func:`limit`).
+
+DEAP's operators draw from the global ``random`` module; the algorithm seeds it
+from the run's explicit state before each generation, so a run is reproducible.
+"""
+
+import operator
+import random
+
+from deap import gp
+
+from soldier_deap.programs import sets
+
+
+def cxSubtree(tree1, tree2, pset):  # noqa: N802 - DEAP's naming
+    """Swap a random subtree of ``tree1`` with one of the same type in ``tree2``.
+
+    Both trees are changed in place and repaired; returns ``(tree1, tree2)``.
+    Parameters only ever swap with parameters of the same kind, since DEAP's
+    typed crossover matches node return types.
+    """
+    gp.cxOnePoint(tree1, tree2)
+    sets.repair(tree1, pset)
+    sets.repair(tree2, pset)
+    return tree1, tree2
+
+
+def mutSubtree(tree, expr, pset):  # noqa: N802
+    """Replace a random subtree of ``tree`` (never the root) by ``expr(pset, type_)``.
+
+    ``expr`` is a DEAP generator bound to its heights, e.g.
+    ``functools.partial(gp.genGrow, min_=0, max_=3)``. Returns ``(tree,)``.
+    """
+    index = random.randrange(1, len(tree))
+    span = tree.searchSubtree(index)
+    tree[span] = expr(pset=pset, type_=tree[index].ret)
+    sets.repair(tree, pset)
+    return (tree,)
+
+
+def mutParameter(tree, pset):  # noqa: N802
+    """Give one parameter or float constant of ``tree`` a new random value; ``(tree,)``.
+
+    A tree with neither is returned unchanged.
+    """
+    spots = [i for i, node in enumerate(tree) if node.arity == 0 and _is_value(node)]
+    if not spots:
+        return (tree,)
+    i = random.choice(spots)
+    node = tree[i]
+    if node.ret in sets.PARAMETER_TYPES:
+        tree[i] = random.choice(pset.terminals[node.ret])
+    else:
+        tree[i] = sets.constant(pset, sets.random_constant())
+    return (tree,)
+
+
+def _is_value(node):
+    return node.ret in sets.PARAMETER_TYPES or node.name == sets.CONSTANT
+
+
+def limit(rules):
+    """Return DEAP decorators that keep a variation's parents when it breaks ``rules``' limits.
+
+    Use as ``toolbox.decorate("mate", *limit(rules))``.
+    """
+    return (
+        gp.staticLimit(key=len, max_value=rules.max_nodes),
+        gp.staticLimit(key=operator.attrgetter("height"), max_value=rules.max_height),
+    )

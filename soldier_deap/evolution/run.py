@@ -1,0 +1,201 @@
+"""A whole GP run from the command line: evolve, checkpoint, test the best, plot.
+
+Used by ``soldier-deap evolve`` and the scripts in ``experiments/``. A run
+writes into its ``--out`` folder: ``checkpoint.json`` (every K generations and
+on Ctrl-C), ``log.jsonl`` (one line per generation), ``best.txt`` (the best
+program, a behaviour file), ``test.json`` (its test of 400,000 battles on
+battle indices no run trains on) and ``progress.png`` (fitness and the four
+rates over generations).
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+
+from soldier_deap import scores
+from soldier_deap.arena import DEFAULT_MAP, get_arena
+from soldier_deap.evolution import parallel
+from soldier_deap.evolution.algorithms import eaSoldier, new_state
+from soldier_deap.evolution.checkpoint import (
+    CheckpointError,
+    load_checkpoint,
+    logbook_entries,
+    save_checkpoint,
+)
+from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
+from soldier_deap.programs.files import save_behaviour
+from soldier_deap.rules import DEFAULT_RULES
+
+
+def _positive(text):
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
+    return value
+
+
+def _non_negative(text):
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {value}")
+    return value
+
+
+def _minutes(text):
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be a positive number of minutes, got {text}")
+    return value
+
+
+def add_run_arguments(parser, set_name="stack", fitness=scores.DEFAULT_FITNESS):
+    """Add the options of a GP run to an ``argparse`` parser."""
+    parser.add_argument(
+        "--set", dest="set_name", default=set_name, choices=("plain", "stack", "typed")
+    )
+    parser.add_argument("--fitness", default=fitness, choices=sorted(scores.FITNESSES))
+    parser.add_argument("--population", type=_positive, default=2000)
+    parser.add_argument("--generations", type=_positive, default=1000)
+    parser.add_argument("--minutes", type=_minutes, default=None, help="stop after this long")
+    parser.add_argument("--seed", type=_non_negative, default=0)
+    parser.add_argument("--map", default=DEFAULT_MAP, help="shipped map name or map file")
+    parser.add_argument("--out", default=None, help="output folder (default runs/SET-SEED)")
+    parser.add_argument("--battles", type=_positive, default=120, help="battles per evaluation")
+    parser.add_argument("--elites", type=_non_negative, default=1)
+    parser.add_argument("--checkpoint-every", type=_positive, default=1, metavar="K")
+    parser.add_argument("--resume", default=None, metavar="FILE", help="continue a checkpoint")
+    parser.add_argument("--workers", type=_positive, default=1, help="processes without SCOOP")
+    parser.add_argument("--test-battles", type=_non_negative, default=400_000)
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    return parser
+
+
+def _meta(args, config):
+    return {
+        "set": config.set_name,
+        "fitness": config.fitness,
+        "map": args.map,
+        "seed": args.seed,
+        "population": args.population,
+        "battles": config.battles,
+        "elites": args.elites,
+        "rules": DEFAULT_RULES.to_dict(),
+    }
+
+
+def _progress_line(record):
+    best = record["best"]
+    fitness = ", ".join(f"{v:.4g}" for v in best["fitness"])
+    return (
+        f"gen {record['gen']:4d}  best ({fitness})  success {best['success']:6.1%}  "
+        f"perfect {best['perfect']:6.1%}  found {best['found']:6.1%}  "
+        f"killed {best['killed']:6.1%}  size {best['size']:4d}  {record['seconds']:.1f} s"
+    )
+
+
+def run(args, out=sys.stdout):
+    """Run the GP described by parsed ``args``; return the result dict (also ``test.json``)."""
+    config = GPConfig(set_name=args.set_name, fitness=args.fitness, battles=args.battles)
+    arena = get_arena(args.map)
+    folder = args.out or os.path.join("runs", f"{config.set_name}-{config.fitness}-{args.seed}")
+    os.makedirs(folder, exist_ok=True)
+    checkpoint = os.path.join(folder, "checkpoint.json")
+    toolbox = make_toolbox(config, arena, DEFAULT_RULES, args.seed)
+    meta = _meta(args, config)
+    if args.resume:
+        state, old_meta = load_checkpoint(args.resume, toolbox)
+        differ = {k: (old_meta.get(k), v) for k, v in meta.items() if old_meta.get(k) != v}
+        if differ:
+            raise CheckpointError(f"{args.resume}: checkpoint is of another run: {differ}")
+    else:
+        state = new_state(toolbox, args.population, args.seed)
+    map_, workers, close = parallel.make_map(args.workers)
+    toolbox.register("map", map_)
+    chunks = 1 if workers == 1 else workers * 4
+    log_path = os.path.join(folder, "log.jsonl")
+    with open(log_path, "w", encoding="utf-8") as log:
+        for entry in logbook_entries(state.logbook):
+            log.write(json.dumps(entry) + "\n")
+    deadline = time.monotonic() + 60 * args.minutes if args.minutes else None
+
+    def on_generation(state, entry):
+        with open(log_path, "a", encoding="utf-8") as log:
+            log.write(json.dumps(entry) + "\n")
+        if state.generation % args.checkpoint_every == 0:
+            save_checkpoint(checkpoint, state, meta)
+        if not args.quiet:
+            print(_progress_line(entry), file=out, flush=True)
+
+    interrupted = False
+    try:
+        eaSoldier(
+            state,
+            toolbox,
+            args.generations,
+            elites=args.elites,
+            chunks=chunks,
+            deadline=deadline,
+            on_generation=on_generation,
+        )
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        close()
+    save_checkpoint(checkpoint, state, meta)
+    if interrupted:
+        print(f"interrupted: the run is saved in {checkpoint}; continue with --resume", file=out)
+    return finish(state, toolbox, arena, args, folder, out, interrupted)
+
+
+def finish(state, toolbox, arena, args, folder, out, interrupted=False):
+    """Save the best program, test it, plot the run; return the result dict."""
+    result = {"folder": folder, "generations": state.generation, "elapsed": state.elapsed}
+    if not len(state.hall_of_fame):
+        return result
+    best = state.hall_of_fame[0]
+    best_path = os.path.join(folder, "best.txt")
+    comments = [f"best of {state.generation} generations, seed {args.seed}, map {args.map}"]
+    save_behaviour(best_path, best, toolbox.config.set_name, comments)
+    result.update(best=str(best), best_file=best_path, fitness=list(best.fitness.values))
+    if args.test_battles and not interrupted:
+        from soldier_deap.engine.play import tally
+        from soldier_deap.rng import TEST_FIRST_BATTLE
+
+        started = time.monotonic()
+        t = tally(
+            [best], arena, DEFAULT_RULES, args.seed, args.test_battles,
+            pset=toolbox.pset, first_battle=TEST_FIRST_BATTLE,
+        )  # fmt: skip
+        result["test"] = scores.summary(t)
+        result["test_seconds"] = time.monotonic() - started
+        print(scores.format_rates(t), file=out)
+    _write_json(os.path.join(folder, "test.json"), result)
+    try:
+        from soldier_deap.review.plots import plot_run
+
+        plot_run(logbook_entries(state.logbook), os.path.join(folder, "progress.png"))
+    except ImportError:
+        pass
+    return result
+
+
+def _write_json(path, data):
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w", encoding="utf-8") as handle:
+        json.dump(data, handle, indent=2)
+    os.replace(tmp, path)
+
+
+def main(argv=None, set_name="stack", fitness=scores.DEFAULT_FITNESS, description=None):
+    """Parse the command line and run; returns an exit status."""
+    parser = argparse.ArgumentParser(description=description or "Evolve a soldier behaviour.")
+    add_run_arguments(parser, set_name, fitness)
+    args = parser.parse_args(argv)
+    try:
+        run(args)
+    except CheckpointError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    return 0

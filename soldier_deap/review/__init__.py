@@ -1,0 +1,1 @@
+"""Review: plots of runs (and, later, replays and program pictures)."""

@@ -1,0 +1,91 @@
+import random
+
+import pytest
+from deap import gp
+
+from soldier_deap.arena import get_arena
+from soldier_deap.evolution import operators
+from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
+from soldier_deap.programs import sets
+from soldier_deap.programs.parse import parse_program
+from soldier_deap.rules import Rules
+
+
+def assert_valid(tree, pset, rules):
+    """Types fit, the root is RETURN, no ADF call in an ADF body, limits hold."""
+    assert tree[0].name == "RETURN"
+    assert sum(1 for node in tree if node.name == "RETURN") == 1
+    assert len(tree) <= rules.max_nodes and tree.height <= rules.max_height
+    stack = [sets.Program]
+    for node in tree:
+        expected = stack.pop()
+        assert node.ret is expected, (node.name, node.ret, expected)
+        assert not isinstance(node, sets.ParameterChoice)
+        stack.extend(reversed(getattr(node, "args", ())))
+    assert not stack
+    for span in sets.adf_body_slices(tree)[1:]:
+        assert not any(tree[i].name in sets.ADF_NAMES for i in range(span.start, span.stop))
+    assert str(parse_program(str(tree), pset)) == str(tree)
+
+
+@pytest.mark.parametrize("set_name", sorted(sets.PRIMITIVE_SETS))
+def test_thousands_of_variations_keep_trees_valid(set_name):
+    rules = Rules(max_nodes=120, max_height=9)
+    config = GPConfig(set_name=set_name, init_min=2, init_max=5)
+    toolbox = make_toolbox(config, get_arena("paper"), rules)
+    random.seed(17)
+    population = toolbox.population(n=40)
+    for _ in range(60):
+        for tree in population:
+            assert_valid(tree, toolbox.pset, rules)
+        a, b = random.sample(range(len(population)), 2)
+        population[a], population[b] = toolbox.mate(
+            toolbox.clone(population[a]), toolbox.clone(population[b])
+        )
+        for i in random.sample(range(len(population)), 10):
+            (population[i],) = toolbox.mutate(toolbox.clone(population[i]))
+    for tree in population:
+        assert_valid(tree, toolbox.pset, rules)
+
+
+def test_crossover_that_would_break_the_limit_keeps_the_parents():
+    rules = Rules(max_nodes=30)
+    pset = sets.make_stack_set(rules)
+    toolbox = make_toolbox(GPConfig(), get_arena("paper"), rules)
+    big = parse_program(
+        "RETURN(ADD(ADD(ADD(1.0, 2.0), ADD(3.0, 4.0)), ADD(ADD(5.0, 6.0), ADD(7.0, 8.0))),"
+        " ADD(ADD(1.0, 2.0), ADD(3.0, 4.0)), 0.0, 0.0, 0.0)",
+        pset,
+    )
+    small = parse_program("RETURN(SHOOT, 0.0, 0.0, 0.0, 0.0)", pset)
+    random.seed(0)
+    for _ in range(200):
+        a, b = toolbox.mate(toolbox.individual_from(big), toolbox.individual_from(small))
+        assert len(a) <= 30 and len(b) <= 30
+
+
+def test_mutation_never_replaces_the_root():
+    pset = sets.make_plain_set()
+    random.seed(4)
+    for _ in range(500):
+        tree = sets.gen_program(pset, 1, 2)
+        (tree,) = operators.mutSubtree(
+            tree, lambda pset, type_: gp.genGrow(pset, 0, 2, type_), pset
+        )
+        assert tree[0].name == "RETURN"
+
+
+def test_mut_parameter_changes_one_value_in_range():
+    pset = sets.make_stack_set()
+    line = "RETURN(DO_TWO(1, SHOOT, STORE_IN_REGISTER(5, 2.5)), 0.0, 0.0, 0.0, 0.0)"
+    random.seed(1)
+    changed = 0
+    for _ in range(200):
+        tree = parse_program(line, pset)
+        (tree,) = operators.mutParameter(tree, pset)
+        diff = [(a, b) for a, b in zip(str(tree).split(), line.split(), strict=True) if a != b]
+        assert len(diff) <= 1
+        changed += bool(diff)
+        kinds = [(n.ret, n.arity) for n in tree]
+        assert kinds == [(n.ret, n.arity) for n in parse_program(line, pset)]
+    assert changed > 100
