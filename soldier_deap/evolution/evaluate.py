@@ -16,6 +16,7 @@ from functools import lru_cache
 
 from soldier_deap import scores
 from soldier_deap.arena import get_arena, parse_map
+from soldier_deap.evolution import parallel
 from soldier_deap.programs import sets
 from soldier_deap.programs.parse import parse_program
 from soldier_deap.rules import Rules
@@ -113,6 +114,8 @@ def run_task(task):
 
     This is the function ``toolbox.map`` sends to workers.
     """
+    if parallel.scoop_running():
+        parallel.worker_init()  # one engine thread per SCOOP process, or they oversubscribe
     rules, pset, _ = _context(task.spec)
     trees = [parse_program(line, pset) for line in task.programs]
     values = scores.get_fitness(task.spec.fitness).values
