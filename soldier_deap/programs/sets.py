@@ -256,8 +256,12 @@ def _build(name, nodes, main_type, rules):
         if type_ not in used:
             continue
         for value in parameter_values(type_, rules):
-            pset.addTerminal(value, type_)
-            pset.primitives[type_].append(ParameterChoice(value, type_))
+            # DEAP draws a type's terminals uniformly; a DO node is made in mode 1
+            # ("one child at random") with probability 1/3 (Table 2), so mode 0
+            # is offered twice.
+            for _ in range(2 if type_ is Mode and value == 0 else 1):
+                pset.addTerminal(value, type_)
+                pset.primitives[type_].append(ParameterChoice(value, type_))
     # Parameter terminals are all named by their digits; the tree parser looks
     # them up by type, so DEAP's name-to-node mapping must not be trusted for them.
     pset.set_name = name

@@ -150,3 +150,15 @@ def test_check_limits_counts_nodes_and_height_as_deap_does():
 def test_unknown_set_name_lists_the_known_ones():
     with pytest.raises(ValueError, match="plain, stack, typed"):
         sets.make_pset("stacks")
+
+
+def test_do_nodes_are_made_in_random_mode_a_third_of_the_time():
+    pset = sets.make_stack_set()
+    rng = random.Random(8)
+    modes = []
+    for _ in range(600):
+        tree = sets.gen_program(pset, 2, 6, rng=rng)
+        modes += [tree[i + 1].value for i, node in enumerate(tree) if node.name.startswith("DO_")]
+    share = sum(modes) / len(modes)
+    assert len(modes) > 1000
+    assert abs(share - 1 / 3) < 0.04, share
