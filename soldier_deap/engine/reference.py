@@ -180,8 +180,9 @@ class Battle:
         return codes.NOTHING, codes.NO_CELL
 
     def _move_target(self, action, cell):
-        """The cell a move action of the good soldier goes to, or no cell if it is no
-        legal move (judged on the cells at the start of the step).
+        """Return the cell a move action goes to, or no cell if it is no legal move.
+
+        Legality is judged on the cells at the start of the step.
         """
         good, arena = self.good, self.arena
         if action in codes.MOVE_TURNS:
