@@ -23,13 +23,31 @@ def cxSubtree(tree1, tree2, pset):  # noqa: N802 - DEAP's naming
     """Swap a random subtree of ``tree1`` with one of the same type in ``tree2``.
 
     Both trees are changed in place and repaired; returns ``(tree1, tree2)``.
-    Parameters only ever swap with parameters of the same kind, since DEAP's
-    typed crossover matches node return types.
+    Parameters only ever swap with parameters of the same kind, since the two
+    subtrees' roots have the same type. This is DEAP's ``gp.cxOnePoint`` but for
+    one thing: DEAP draws the type from a ``set`` of type objects, whose order
+    follows their memory addresses and so differs from process to process; here
+    the common types are sorted by name, so a seed fixes the result everywhere.
     """
-    gp.cxOnePoint(tree1, tree2)
+    if len(tree1) < 2 or len(tree2) < 2:
+        return tree1, tree2
+    types1, types2 = _positions_by_type(tree1), _positions_by_type(tree2)
+    common = sorted(set(types1) & set(types2), key=lambda t: t.__name__)
+    if common:
+        type_ = random.choice(common)
+        span1 = tree1.searchSubtree(random.choice(types1[type_]))
+        span2 = tree2.searchSubtree(random.choice(types2[type_]))
+        tree1[span1], tree2[span2] = tree2[span2], tree1[span1]
     sets.repair(tree1, pset)
     sets.repair(tree2, pset)
     return tree1, tree2
+
+
+def _positions_by_type(tree):
+    positions = {}
+    for index, node in enumerate(tree[1:], 1):  # never the RETURN root
+        positions.setdefault(node.ret, []).append(index)
+    return positions
 
 
 def mutSubtree(tree, expr, pset):  # noqa: N802
