@@ -9,6 +9,7 @@ generation and resumed from its :mod:`checkpoint <.checkpoint>` continues
 exactly as if it had not stopped.
 """
 
+import copy
 import random
 import time
 from dataclasses import dataclass, field
@@ -144,33 +145,41 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
     config = toolbox.config
     while state.generation < generations:
         started = time.monotonic()
-        population = state.population
+        # Work on copies and change ``state`` only at the end of the generation, so
+        # a Ctrl-C anywhere leaves it as the last checkpoint would hold it.
+        population = [toolbox.clone(ind) for ind in state.population]
         nevals = evaluate_population(
             population, toolbox.spec, state.generation, toolbox.map, chunks
         )
-        state.hall_of_fame.update(population)
+        hall_of_fame = copy.deepcopy(state.hall_of_fame)
+        hall_of_fame.update(population)
         best = max(population, key=lambda ind: ind.fitness)
         record = stats.compile(population)
-        keep = min(elites, len(state.hall_of_fame), len(population) - 1)
+        keep = min(elites, len(hall_of_fame), len(population) - 1)
         saved = random.getstate()
         random.setstate(state.random_state)
         try:
             offspring = vary(population, toolbox, len(population) - keep, config.cxpb, config.mutpb)
-            state.random_state = random.getstate()
+            random_state = random.getstate()
         finally:
             random.setstate(saved)
-        for elite in state.hall_of_fame[:keep]:
+        for elite in hall_of_fame[:keep]:
             child = toolbox.clone(elite)
             del child.fitness.values
             child.tally = None
             offspring.append(child)
         seconds = time.monotonic() - started
-        state.elapsed += seconds
-        state.logbook.record(
+        entry = dict(
             gen=state.generation, nevals=nevals, best=best_rates(best), seconds=seconds, **record
         )
-        state.population = offspring
+        state.population, state.hall_of_fame, state.random_state = (
+            offspring,
+            hall_of_fame,
+            random_state,
+        )
+        state.logbook.record(**entry)
         state.generation += 1
+        state.elapsed += seconds
         if on_generation is not None:
             on_generation(state, logbook_entries(state.logbook)[-1])
         if deadline is not None and time.monotonic() >= deadline:

@@ -174,3 +174,33 @@ def test_resume_refuses_a_checkpoint_of_another_run(tmp_path):
     )
     assert other.returncode == 2
     assert "a/checkpoint.json" in other.stderr
+
+
+def test_ctrl_c_keeps_the_last_checkpoint_and_the_run_resumes(tmp_path):
+    import signal
+    import time
+
+    args = ["stack_gp.py", "--population", "60", "--generations", "500", "--battles", "20"]
+    args += ["--seed", "4", "--out", "run", "--test-battles", "0"]
+    env = dict(os.environ, PYTHONPATH=ROOT)
+    script = [sys.executable, os.path.join(ROOT, "experiments", args[0]), *args[1:]]
+    proc = subprocess.Popen(script, cwd=tmp_path, env=env, stdout=subprocess.PIPE, text=True)
+    checkpoint = tmp_path / "run" / "checkpoint.json"
+    for _ in range(600):
+        if checkpoint.exists() and read_checkpoint(checkpoint)["generation"] >= 3:
+            break
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 0
+    assert "interrupted" in out
+    stopped = read_checkpoint(checkpoint)
+    assert 3 <= stopped["generation"] < 500
+    last_gen = int(out.strip().splitlines()[-2].split()[1])  # the last progress line
+    assert stopped["generation"] == last_gen + 1
+    resumed = run_script(
+        [*args[:4], str(stopped["generation"] + 2), *args[5:], "--resume", "run/checkpoint.json"],
+        tmp_path,
+    )
+    assert resumed.returncode == 0, resumed.stderr
+    assert read_checkpoint(checkpoint)["generation"] == stopped["generation"] + 2
