@@ -147,6 +147,11 @@ class Tally:
             points_twentieths=int(battle_point_units(outcomes, rules).sum()),
         )
 
+    def __deepcopy__(self, memo: dict) -> Tally:
+        # Immutable: a copy would be equal in every way, and DEAP deep-copies an
+        # individual (and so its tally) at every clone.
+        return self
+
     def __add__(self, other: Tally) -> Tally:
         """Return the tally of both sets of battles."""
         if not isinstance(other, Tally):

@@ -145,9 +145,10 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
     config = toolbox.config
     while state.generation < generations:
         started = time.monotonic()
-        # Work on copies and change ``state`` only at the end of the generation, so
-        # a Ctrl-C anywhere leaves it as the last checkpoint would hold it.
-        population = [toolbox.clone(ind) for ind in state.population]
+        # ``state`` changes only at the end of the generation, so a Ctrl-C anywhere
+        # leaves it as the last checkpoint holds it. (The population's fitnesses are
+        # set in place, but every generation evaluates every individual afresh.)
+        population = state.population
         nevals = evaluate_population(
             population, toolbox.spec, state.generation, toolbox.map, chunks
         )

@@ -143,6 +143,13 @@ def evaluate_population(population, spec, generation, map_=map, chunks=1):
     returns the number of individuals evaluated. Results do not depend on
     ``map_`` or ``chunks``.
     """
+    if getattr(map_, "func", map_) is map:  # toolbox.register wraps it in a partial
+        # In this process the trees need no trip through their strings.
+        values = scores.get_fitness(spec.fitness).values
+        for ind, tally in zip(population, tallies_of(population, spec, generation), strict=True):
+            ind.fitness.values = values(tally)
+            ind.tally = tally
+        return len(population)
     lines = [str(ind) for ind in population]
     pieces = chunked(list(range(len(lines))), chunks)
     tasks = [EvalTask(spec, generation, tuple(lines[i] for i in piece)) for piece in pieces]
