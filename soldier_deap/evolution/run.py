@@ -121,12 +121,12 @@ def run(args, out=sys.stdout):
     deadline = time.monotonic() + 60 * args.minutes if args.minutes else None
 
     def on_generation(state, entry):
+        if not args.quiet:
+            print(_progress_line(entry), file=out, flush=True)
         with open(log_path, "a", encoding="utf-8") as log:
             log.write(json.dumps(entry) + "\n")
         if state.generation % args.checkpoint_every == 0:
             save_checkpoint(checkpoint, state, meta)
-        if not args.quiet:
-            print(_progress_line(entry), file=out, flush=True)
 
     interrupted = False
     try:

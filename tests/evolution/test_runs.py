@@ -197,7 +197,9 @@ def test_ctrl_c_keeps_the_last_checkpoint_and_the_run_resumes(tmp_path):
     stopped = read_checkpoint(checkpoint)
     assert 3 <= stopped["generation"] < 500
     last_gen = int(out.strip().splitlines()[-2].split()[1])  # the last progress line
-    assert stopped["generation"] == last_gen + 1
+    # every generation shown is in the checkpoint, and the checkpoint is whole
+    assert stopped["generation"] >= last_gen + 1
+    assert stopped["logbook"][-1]["gen"] == stopped["generation"] - 1
     resumed = run_script(
         [*args[:4], str(stopped["generation"] + 2), *args[5:], "--resume", "run/checkpoint.json"],
         tmp_path,
