@@ -12,26 +12,13 @@ import sys
 
 from soldier_deap import rng, scores
 from soldier_deap.arena import DEFAULT_MAP, MapError, get_arena, load_map, shipped_maps
+from soldier_deap.argtypes import non_negative_int, positive_int
 from soldier_deap.programs.files import BehaviourFileError, example_names, load_behaviour
 from soldier_deap.programs.parse import ProgramSyntaxError
 from soldier_deap.records import Outcomes
 from soldier_deap.rules import DEFAULT_RULES
 
 DEFAULT_TEST_BATTLES = 400_000
-
-
-def _count(text):
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
-    return value
-
-
-def _seed(text):
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {value}")
-    return value
 
 
 def test_behaviour(behaviour, arena, battles, seed, engine="fast", rules=DEFAULT_RULES, bar=True):
@@ -141,8 +128,8 @@ def build_parser():
         "program", help=f"behaviour file, or a shipped example: {', '.join(example_names())}"
     )
     test.add_argument("--map", default=DEFAULT_MAP, help="shipped map name or map file")
-    test.add_argument("--battles", type=_count, default=DEFAULT_TEST_BATTLES)
-    test.add_argument("--seed", type=_seed, default=0)
+    test.add_argument("--battles", type=positive_int, default=DEFAULT_TEST_BATTLES)
+    test.add_argument("--seed", type=non_negative_int, default=0)
     test.add_argument("--engine", choices=("fast", "reference"), default="fast")
     test.add_argument("--json", action="store_true", help="print one JSON object")
     test.add_argument("--quiet", action="store_true", help="no progress bar")

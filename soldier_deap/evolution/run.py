@@ -16,6 +16,7 @@ import time
 
 from soldier_deap import scores
 from soldier_deap.arena import DEFAULT_MAP, get_arena
+from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes
 from soldier_deap.evolution import parallel
 from soldier_deap.evolution.algorithms import eaSoldier, new_state
 from soldier_deap.evolution.checkpoint import (
@@ -29,45 +30,26 @@ from soldier_deap.programs.files import save_behaviour
 from soldier_deap.rules import DEFAULT_RULES
 
 
-def _positive(text):
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {value}")
-    return value
-
-
-def _non_negative(text):
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {value}")
-    return value
-
-
-def _minutes(text):
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f"must be a positive number of minutes, got {text}")
-    return value
-
-
 def add_run_arguments(parser, set_name="stack", fitness=scores.DEFAULT_FITNESS):
     """Add the options of a GP run to an ``argparse`` parser."""
     parser.add_argument(
         "--set", dest="set_name", default=set_name, choices=("plain", "stack", "typed")
     )
     parser.add_argument("--fitness", default=fitness, choices=sorted(scores.FITNESSES))
-    parser.add_argument("--population", type=_positive, default=2000)
-    parser.add_argument("--generations", type=_positive, default=1000)
-    parser.add_argument("--minutes", type=_minutes, default=None, help="stop after this long")
-    parser.add_argument("--seed", type=_non_negative, default=0)
+    parser.add_argument("--population", type=positive_int, default=2000)
+    parser.add_argument("--generations", type=positive_int, default=1000)
+    parser.add_argument(
+        "--minutes", type=positive_minutes, default=None, help="stop after this long"
+    )
+    parser.add_argument("--seed", type=non_negative_int, default=0)
     parser.add_argument("--map", default=DEFAULT_MAP, help="shipped map name or map file")
     parser.add_argument("--out", default=None, help="output folder (default runs/SET-SEED)")
-    parser.add_argument("--battles", type=_positive, default=120, help="battles per evaluation")
-    parser.add_argument("--elites", type=_non_negative, default=1)
-    parser.add_argument("--checkpoint-every", type=_positive, default=1, metavar="K")
+    parser.add_argument("--battles", type=positive_int, default=120, help="battles per evaluation")
+    parser.add_argument("--elites", type=non_negative_int, default=1)
+    parser.add_argument("--checkpoint-every", type=positive_int, default=1, metavar="K")
     parser.add_argument("--resume", default=None, metavar="FILE", help="continue a checkpoint")
-    parser.add_argument("--workers", type=_positive, default=1, help="processes without SCOOP")
-    parser.add_argument("--test-battles", type=_non_negative, default=400_000)
+    parser.add_argument("--workers", type=positive_int, default=1, help="processes without SCOOP")
+    parser.add_argument("--test-battles", type=non_negative_int, default=400_000)
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     return parser
 
