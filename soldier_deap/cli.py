@@ -25,13 +25,14 @@ def test_behaviour(behaviour, arena, battles, seed, engine="fast", rules=DEFAULT
     """Play ``battles`` test battles of ``behaviour`` and return their ``scores.Tally``."""
     first = rng.TEST_FIRST_BATTLE
     pset = behaviour.pset(rules)
+    trees, selector = behaviour.for_arena(arena, rules)
     if engine == "reference":
         from soldier_deap.engine.reference import play_reference
 
         indices = range(first, first + battles)
         if bar:
             indices = _progress(indices, battles)
-        records = play_reference(behaviour.trees, pset, arena, rules, seed, indices)
+        records = play_reference(trees, pset, arena, rules, seed, indices, selector)
         return scores.Tally.from_outcomes(Outcomes.from_records(records), rules)
     from soldier_deap.engine.play import tally
 
@@ -46,12 +47,13 @@ def test_behaviour(behaviour, arena, battles, seed, engine="fast", rules=DEFAULT
 
     try:
         return tally(
-            behaviour.trees,
+            trees,
             arena,
             rules,
             seed,
             battles,
             pset=pset,
+            selector=selector,
             first_battle=first,
             progress=progress,
         )
@@ -110,9 +112,12 @@ def _cmd_evolve(args):
 def _cmd_show(args):
     behaviour = load_behaviour(args.program)
     print(f"# set: {behaviour.set_name}")
-    for tree in behaviour.trees:
+    if behaviour.context is not None:
+        print(f"# context: {behaviour.context.to_text()}")
+    for i, tree in enumerate(behaviour.trees):
+        where = f"gene {behaviour.contexts_[i]}: " if behaviour.context is not None else ""
         print(f"# {len(tree)} nodes, height {tree.height}")
-        print(tree)
+        print(f"{where}{tree}")
     return 0
 
 

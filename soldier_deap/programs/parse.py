@@ -40,9 +40,9 @@ class ProgramSyntaxError(ValueError):
             where += f":{self.line}"
         return f"{where}:{self.column}: {self.message}"
 
-    def located(self, source, line):
-        """Return a copy of this error that names ``source`` and ``line``."""
-        return ProgramSyntaxError(self.message, self.column, line, source)
+    def located(self, source, line, shift=0):
+        """Return a copy naming ``source`` and ``line``; ``shift`` columns precede the program."""
+        return ProgramSyntaxError(self.message, self.column + shift, line, source)
 
 
 def _tokens(text):

@@ -301,9 +301,14 @@ def make_pset(name, rules=DEFAULT_RULES):
     return factory(rules)
 
 
-@cache
 def get_pset(name, rules=DEFAULT_RULES):
     """Return a shared primitive set by name (built once per process and rules)."""
+    return _shared_pset(name, rules)
+
+
+@cache
+def _shared_pset(name, rules):
+    # One cache entry per (name, rules), however the caller passed them.
     return make_pset(name, rules)
 
 

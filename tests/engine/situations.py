@@ -29,6 +29,62 @@ ALWAYS_HIT = Rules(hit_base=1.0, hit_floor=1.0, injured_factor=1.0, moving_facto
 NEVER_HIT = Rules(hit_base=0.0, hit_floor=0.0)
 IDLE = "0.0"
 
+# == Pictures shared by the rule tests ========================================
+
+# The good soldier g (3,4) faces north towards the bad soldier b (3,2), two cells away.
+FACING_PAIR = """
+.....
+..b..
+.....
+..g..
+.#...
+"""
+
+# Neither soldier sees the other with good facing N; facing N, b sees no cell at all.
+QUIET = """
+.....b.
+.g.....
+.......
+...#...
+.......
+"""
+
+# g (2,3) and b (5,3) on one row, distance 3.
+ROW = """
+.......
+.......
+.g..b..
+.......
+...#...
+"""
+
+# g (4,3) in an open room.
+OPEN = """
+b......
+.......
+...g...
+.......
+.....#.
+"""
+
+# g (2,2), b (5,2) on its eastward ray; (3,3)->(4,4) squeezes between walls (4,3) and (3,4).
+RAYS = """
+.........
+.g..b....
+...#.....
+..#......
+.........
+"""
+
+# Seen from b (3,2), the cells (2,4) and (4,4) beside g (3,4) are hidden behind the walls.
+SAFE_TIE_X = """
+.....
+..b..
+.#.#.
+..g..
+.....
+"""
+
 
 def map_text(picture):
     """The 21 x 21 map text of ``picture`` and the ``(x, y)`` of its marks."""
@@ -160,6 +216,21 @@ def hit_p(distance, shooter_injured=False, target_moving=False):
     if target_moving:
         p *= 0.6
     return p
+
+
+def safe_by_hand(arena, me, enemy):
+    """PUSH SAFE POSITION's cell (RULES 7) for ``me`` and ``enemy``, found by hand."""
+    los = arena.los
+    best = None
+    for c in range(arena.n):
+        if c == enemy or los[enemy, c] or not (c == me or los[me, c]):
+            continue
+        x, y = arena.xy(c)
+        mx, my = arena.xy(me)
+        key = ((x - mx) ** 2 + (y - my) ** 2, y, x)
+        if best is None or key < best[0]:
+            best = (key, c)
+    return NO_CELL if best is None else best[1]
 
 
 class ScriptedStream:

@@ -1,0 +1,110 @@
+import pytest
+
+from soldier_deap.arena import get_arena
+from soldier_deap.genes import ContextSpec, Gene
+from soldier_deap.programs import sets
+from soldier_deap.programs.files import (
+    BehaviourFileError,
+    example_names,
+    format_behaviour,
+    format_genes,
+    load_behaviour,
+    parse_behaviour,
+    save_behaviour,
+)
+from soldier_deap.programs.parse import ProgramSyntaxError, parse_program
+
+SHOOT = "RETURN(SHOOT, 0.0, 0.0, 0.0, 0.0)"
+TURN = "RETURN(TURN_LEFT, 0.0, 0.0, 0.0, 0.0)"
+
+
+def test_every_shipped_example_loads_and_names_its_set():
+    assert {"idle", "scout", "turn_and_shoot", "typed_scout", "wall_walker"} <= set(example_names())
+    for name in example_names():
+        behaviour = load_behaviour(name)
+        assert behaviour.set_name in sets.PRIMITIVE_SETS
+        assert behaviour.context is None and len(behaviour.trees) == 1
+
+
+def test_single_program_file_round_trips(tmp_path):
+    pset = sets.get_pset("typed")
+    tree = parse_program("RETURN(IF(I_CAN_SEE_IT, SHOOT, NOTHING), 0.0, 0.0, 0.0, 0.0)", pset)
+    path = tmp_path / "b.txt"
+    save_behaviour(path, tree, "typed", ["a comment"])
+    loaded = load_behaviour(path)
+    assert loaded.set_name == "typed" and str(loaded.tree) == str(tree)
+    assert loaded.comments == ["a comment"]
+    assert path.read_text() == format_behaviour(tree, "typed", ["a comment"])
+
+
+def test_set_is_detected_without_a_set_line():
+    assert parse_behaviour(SHOOT).set_name == "stack"
+    typed = parse_behaviour("RETURN(NOTHING, 0.0, 0.0, 0.0, 0.0)")
+    assert typed.set_name == "typed"
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("# only a comment\n", "no program line"),
+        (f"{SHOOT}\n{SHOOT}\n", "b.txt:2: a second program line"),
+        ("# set: stacks\n" + SHOOT, "b.txt:1: unknown primitive set 'stacks'"),
+        (f"gene 1 2: {SHOOT}\n", "b.txt:1: a gene line needs a '# context:' line"),
+        (f"# context: nearest xyz\ngene 1 2: {SHOOT}\n", "b.txt:1: nearest contexts need a space"),
+        (f"# context: nearest xy\ngene 1: {SHOOT}\n", "b.txt:2: a xy context point is 2 finite"),
+        (f"# context: nearest xy\ngene 1 x: {SHOOT}\n", "b.txt:2: a context point is 2 numbers"),
+        (f"# context: nearest xy\ngene 1 nan: {SHOOT}\n", "b.txt:2: a xy context point is 2"),
+        (f"# context: stages\ngene calm: {SHOOT}\n", "b.txt:2: unknown stage 'calm'"),
+        (f"# context: rooms\ngene ab: {SHOOT}\n", "b.txt:2: 'ab' is not a room letter"),
+        (f"# context: rooms\ngene A: {SHOOT}\n{SHOOT}\n", "b.txt:3: expected 'gene CONTEXT"),
+    ],
+)
+def test_bad_files_name_the_file_and_line(text, message):
+    with pytest.raises(BehaviourFileError, match=message):
+        parse_behaviour(text, source="b.txt")
+
+
+def test_a_bad_program_in_a_gene_names_its_line():
+    text = f"# set: stack\n# context: stages\ngene normal: {SHOOT}\ngene panic: RETURN(FOO, 0.0)\n"
+    with pytest.raises(ProgramSyntaxError) as info:
+        parse_behaviour(text, source="g.txt")
+    assert str(info.value).startswith("g.txt:4:20: unknown node 'FOO'")
+
+
+def test_nearest_point_genes_round_trip_and_build_their_selector():
+    pset = sets.get_pset("stack")
+    genes = [
+        Gene([4.0, 6.5], parse_program(SHOOT, pset)),
+        Gene([15, 12], parse_program(TURN, pset)),
+    ]
+    spec = ContextSpec("nearest", "xy")
+    text = format_genes(genes, "stack", spec, comments=["two genes"])
+    loaded = parse_behaviour(text)
+    assert loaded.context == spec and loaded.genes == genes
+    trees, selector = loaded.for_arena(get_arena())
+    assert [str(t) for t in trees] == [SHOOT, TURN]
+    assert selector.points.tolist() == [[4.0, 6.5], [15.0, 12.0]]
+
+
+def test_room_genes_are_put_in_the_selectors_order_and_must_match_the_map():
+    text = "# context: rooms\n" + "".join(
+        f"gene {letter}: RETURN(MY_X_POS, {i}.0, 0.0, 0.0, 0.0)\n"
+        for i, letter in enumerate("DBCA")
+    )
+    behaviour = parse_behaviour(text, source="r.txt")
+    trees, selector = behaviour.for_arena(get_arena("paper"))
+    assert [str(t).split(", ")[1] for t in trees] == ["3.0", "1.0", "2.0", "0.0"]  # A B C D
+    assert selector.genes == 4
+    with pytest.raises(BehaviourFileError, match="r.txt: genes for D B C A, but map 'bunker'"):
+        behaviour.for_arena(get_arena("bunker"))
+
+
+def test_stage_genes_need_one_gene_per_stage():
+    text = f"# context: stages\ngene normal: {SHOOT}\ngene search: {TURN}\n"
+    with pytest.raises(BehaviourFileError, match="genes for normal search"):
+        parse_behaviour(text, source="s.txt").for_arena(get_arena())
+
+
+def test_missing_file_lists_the_examples():
+    with pytest.raises(FileNotFoundError, match="shipped examples by name: idle"):
+        load_behaviour("no/such/file.txt")
