@@ -19,6 +19,7 @@ from deap import tools
 
 from soldier_deap import scores
 from soldier_deap.evolution.evaluate import evaluate_population
+from soldier_deap.genes import Gene
 
 
 @dataclass
@@ -80,17 +81,26 @@ def statistics():
     return stats
 
 
+def describe(individual):
+    """``(text, size)`` of an individual: its line and node count, or its genes' (GP or CGP)."""
+    if isinstance(individual, list) and individual and isinstance(individual[0], Gene):
+        text = " | ".join(f"{gene.point} {gene.tree}" for gene in individual)
+        return text, sum(len(gene.tree) for gene in individual)
+    return str(individual), len(individual)
+
+
 def best_rates(individual):
     """Return the four rates (and fitness) of an evaluated individual, JSON-ready."""
     r = scores.rates(individual.tally)
+    text, size = describe(individual)
     return {
         "perfect": r["perfect"]["rate"],
         "success": r["success"]["rate"],
         "found": r["found"]["rate"],
         "killed": r["killed"]["rate"],
         "fitness": list(individual.fitness.values),
-        "size": len(individual),
-        "program": str(individual),
+        "size": size,
+        "program": text,
     }
 
 

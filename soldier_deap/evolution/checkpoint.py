@@ -15,6 +15,7 @@ from deap import tools
 
 from soldier_deap import scores
 from soldier_deap.evolution.algorithms import RunState, logbook_entries, new_logbook
+from soldier_deap.genes import Gene
 from soldier_deap.programs.parse import ProgramSyntaxError, parse_program
 
 FORMAT = "soldier-deap-checkpoint"
@@ -31,16 +32,25 @@ def _digest(body):
 
 
 def _individual(entry, individual, pset):
-    tree = individual(parse_program(entry["program"], pset))
+    if "genes" in entry:  # a contextual individual: a list of genes
+        ind = individual(
+            Gene(g["point"], parse_program(g["program"], pset)) for g in entry["genes"]
+        )
+    else:
+        ind = individual(parse_program(entry["program"], pset))
     if entry.get("fitness") is not None:
-        tree.fitness.values = tuple(entry["fitness"])
-    tree.tally = scores.Tally(**entry["tally"]) if entry.get("tally") else None
-    return tree
+        ind.fitness.values = tuple(entry["fitness"])
+    ind.tally = scores.Tally(**entry["tally"]) if entry.get("tally") else None
+    return ind
 
 
 def _entry(ind):
+    if isinstance(ind, list) and ind and isinstance(ind[0], Gene):
+        content = {"genes": [{"point": g.point, "program": str(g.tree)} for g in ind]}
+    else:
+        content = {"program": str(ind)}
     return {
-        "program": str(ind),
+        **content,
         "fitness": list(ind.fitness.values) if ind.fitness.valid else None,
         "tally": ind.tally.to_dict() if getattr(ind, "tally", None) is not None else None,
     }

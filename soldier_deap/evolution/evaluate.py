@@ -9,6 +9,10 @@ Work travels as :class:`EvalTask` objects holding tree *strings*, never
 pickled trees or ``creator`` classes, so SCOOP workers and process pools need
 nothing but this package; a worker parses the strings (without ``eval``),
 plays the battles with the fast engine and returns plain tuples.
+
+An individual is a program tree (GP) or a list of :class:`~soldier_deap.genes.Gene`
+(contextual GP, with ``EvalSpec.context`` naming the kind of context); as a
+task it travels as a line, or as a tuple of ``(point or None, line)`` pairs.
 """
 
 from dataclasses import dataclass
@@ -17,6 +21,7 @@ from functools import lru_cache
 from soldier_deap import scores
 from soldier_deap.arena import get_arena, parse_map
 from soldier_deap.evolution import parallel
+from soldier_deap.genes import ContextSpec, Gene
 from soldier_deap.programs import sets
 from soldier_deap.programs.parse import parse_program
 from soldier_deap.rules import Rules
@@ -34,9 +39,10 @@ class EvalSpec:
     seed: int
     battles: int
     engine: str = "fast"
+    context: str | None = None  # ContextSpec.to_text() of contextual individuals
 
     @classmethod
-    def make(cls, set_name, fitness, arena, rules, seed, battles, engine="fast"):
+    def make(cls, set_name, fitness, arena, rules, seed, battles, engine="fast", context=None):
         """Build a spec from live objects (an ``Arena`` and a ``Rules``)."""
         scores.get_fitness(fitness)  # fail early on an unknown name
         if engine not in ("fast", "reference"):
@@ -52,6 +58,7 @@ class EvalSpec:
             int(seed),
             int(battles),
             engine,
+            None if context is None else context.to_text(),
         )
 
     def first_battle(self, generation):
@@ -65,7 +72,7 @@ class EvalTask:
 
     spec: EvalSpec
     generation: int
-    programs: tuple  # behaviour lines (str)
+    programs: tuple  # behaviour lines (str), or tuples of (point, line) genes
 
 
 @lru_cache(maxsize=8)
@@ -76,13 +83,24 @@ def _context(spec):
     return rules, pset, arena
 
 
-def tallies_of(trees, spec, generation):
-    """Play ``spec.battles`` battles of each tree of generation ``generation``.
+def _behaviours(individuals, spec, arena, rules):
+    """Trees and selectors of individuals (trees, or lists of genes)."""
+    if spec.context is None:
+        return list(individuals), None
+    context = ContextSpec.from_text(spec.context)
+    trees = [[gene.tree for gene in ind] for ind in individuals]
+    return trees, [context.selector(ind, arena, rules) for ind in individuals]
 
-    Returns a list of :class:`soldier_deap.scores.Tally`, one per tree, in order.
+
+def tallies_of(individuals, spec, generation):
+    """Play ``spec.battles`` battles of each individual of generation ``generation``.
+
+    ``individuals`` are program trees, or lists of genes when ``spec.context``
+    is set. Returns a list of :class:`soldier_deap.scores.Tally`, one each, in order.
     """
     rules, pset, arena = _context(spec)
     first = spec.first_battle(generation)
+    trees, selectors = _behaviours(individuals, spec, arena, rules)
     if spec.engine == "reference":
         from soldier_deap.engine.reference import play_reference
         from soldier_deap.records import Outcomes
@@ -90,23 +108,40 @@ def tallies_of(trees, spec, generation):
         battles = range(first, first + spec.battles)
         return [
             scores.Tally.from_outcomes(
-                Outcomes.from_records(play_reference(t, pset, arena, rules, spec.seed, battles)),
+                Outcomes.from_records(
+                    play_reference(t, pset, arena, rules, spec.seed, battles, selector)
+                ),
                 rules,
             )
-            for t in trees
+            for t, selector in zip(trees, selectors or [None] * len(trees), strict=True)
         ]
     from soldier_deap.engine.play import play_many
 
     outcomes = play_many(
-        list(trees),
+        trees,
         arena,
         rules,
         spec.seed,
         spec.battles,
         pset=pset,
+        selectors=selectors,
         first_battle=first,
     )
     return [scores.Tally.from_outcomes(o, rules) for o in outcomes]
+
+
+def to_task_item(individual):
+    """An individual as it travels in a task: a line, or a tuple of (point, line)."""
+    if isinstance(individual, list) and individual and isinstance(individual[0], Gene):
+        return tuple((None if g.point is None else tuple(g.point), str(g.tree)) for g in individual)
+    return str(individual)
+
+
+def from_task_item(item, pset):
+    """The inverse of :func:`to_task_item`: a tree, or a list of genes."""
+    if isinstance(item, str):
+        return parse_program(item, pset)
+    return [Gene(point, parse_program(line, pset)) for point, line in item]
 
 
 def run_task(task):
@@ -117,9 +152,9 @@ def run_task(task):
     if parallel.scoop_running():
         parallel.worker_init()  # one engine thread per SCOOP process, or they oversubscribe
     rules, pset, _ = _context(task.spec)
-    trees = [parse_program(line, pset) for line in task.programs]
+    individuals = [from_task_item(item, pset) for item in task.programs]
     values = scores.get_fitness(task.spec.fitness).values
-    return [(values(t), t.to_dict()) for t in tallies_of(trees, task.spec, task.generation)]
+    return [(values(t), t.to_dict()) for t in tallies_of(individuals, task.spec, task.generation)]
 
 
 def chunked(items, chunks):
@@ -150,7 +185,7 @@ def evaluate_population(population, spec, generation, map_=map, chunks=1):
             ind.fitness.values = values(tally)
             ind.tally = tally
         return len(population)
-    lines = [str(ind) for ind in population]
+    lines = [to_task_item(ind) for ind in population]
     pieces = chunked(list(range(len(lines))), chunks)
     tasks = [EvalTask(spec, generation, tuple(lines[i] for i in piece)) for piece in pieces]
     done = 0
