@@ -139,6 +139,7 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
     chunks=1,
     deadline=None,
     on_generation=None,
+    extra_step=None,
 ):
     """Run generations until ``generations`` have been evaluated (or ``deadline``).
 
@@ -149,7 +150,10 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
     ``time.monotonic()`` value after which no new generation starts;
     ``on_generation(state, entry)`` is called after each generation with the
     state ready to be checkpointed (the next population, not yet evaluated)
-    and the generation's log entry as a plain dict.
+    and the generation's log entry as a plain dict. ``extra_step(population,
+    toolbox, generation)`` (contextual GP's specialization or refinement) may
+    return new individuals, which take the place of as many offspring; it runs
+    with the run's random state, after variation.
     """
     stats = stats or statistics()
     config = toolbox.config
@@ -171,6 +175,9 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
         random.setstate(state.random_state)
         try:
             offspring = vary(population, toolbox, len(population) - keep, config.cxpb, config.mutpb)
+            if extra_step is not None:
+                newcomers = extra_step(population, toolbox, state.generation)
+                offspring[: len(newcomers)] = newcomers
             random_state = random.getstate()
         finally:
             random.setstate(saved)

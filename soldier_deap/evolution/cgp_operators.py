@@ -5,7 +5,10 @@ run a ``creator`` class subclassing ``list``, with a ``fitness``). As the
 operators of :mod:`.operators`, these change their arguments in place, return
 them as a tuple and draw from the global ``random`` module, which the
 algorithm seeds from the run's own state. They do not touch ``fitness``: the
-algorithm deletes the values of what it varied, as DEAP's ``varAnd`` does.
+algorithm deletes the values of what it varied, as DEAP's ``varAnd`` does,
+and clones before it varies: genes (and their trees) are changed in place and
+may be shared between individuals (:func:`.specialize.specialize` returns a
+shallow copy).
 
 Contexts that do not evolve (``evolve_contexts=False``, or rooms and stages,
 whose genes have no point) never change. Each operator records what it did in

@@ -18,7 +18,8 @@ from soldier_deap import scores
 from soldier_deap.arena import DEFAULT_MAP, get_arena
 from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes
 from soldier_deap.evolution import parallel
-from soldier_deap.evolution.algorithms import eaSoldier, new_state
+from soldier_deap.evolution.algorithms import describe, eaSoldier, new_state
+from soldier_deap.evolution.cgp import CGPConfig, cgp_extra_step, make_cgp_toolbox
 from soldier_deap.evolution.checkpoint import (
     CheckpointError,
     load_checkpoint,
@@ -26,7 +27,7 @@ from soldier_deap.evolution.checkpoint import (
     save_checkpoint,
 )
 from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
-from soldier_deap.programs.files import save_behaviour
+from soldier_deap.programs.files import format_genes, save_behaviour
 from soldier_deap.rules import DEFAULT_RULES
 
 
@@ -54,14 +55,48 @@ def add_run_arguments(parser, set_name="stack", fitness=scores.DEFAULT_FITNESS):
     return parser
 
 
+def add_cgp_arguments(parser, context="rooms", evolve_contexts=False):
+    """Add the options of a contextual GP run to an ``argparse`` parser."""
+    parser.add_argument(
+        "--context", default=context, choices=("rooms", "stages", "nearest xy", "nearest generic")
+    )
+    parser.add_argument("--genes", type=positive_int, default=2, help="first genes (nearest)")
+    parser.add_argument("--max-genes", type=positive_int, default=8)
+    parser.add_argument(
+        "--evolve-contexts", action=argparse.BooleanOptionalAction, default=evolve_contexts
+    )
+    parser.add_argument("--specialize-every", type=non_negative_int, default=25, metavar="G")
+    parser.add_argument("--refine-every", type=non_negative_int, default=25, metavar="G")
+    return parser
+
+
+def _config(args):
+    gp_config = GPConfig(set_name=args.set_name, fitness=args.fitness, battles=args.battles)
+    if getattr(args, "context", None) is None:
+        return gp_config
+    return CGPConfig(
+        gp=gp_config,
+        context=args.context,
+        genes=args.genes,
+        max_genes=args.max_genes,
+        evolve_contexts=args.evolve_contexts,
+        specialize_every=args.specialize_every,
+        refine_every=args.refine_every,
+    )
+
+
 def _meta(args, config):
+    extra = {}
+    if isinstance(config, CGPConfig):
+        extra = {"context": config.context, "evolve_contexts": config.evolve_contexts}
     return {
+        **extra,
         "set": config.set_name,
         "fitness": config.fitness,
         "map": args.map,
         "seed": args.seed,
         "population": args.population,
-        "battles": config.battles,
+        "battles": args.battles,
         "elites": args.elites,
         "rules": DEFAULT_RULES.to_dict(),
     }
@@ -79,12 +114,17 @@ def _progress_line(record):
 
 def run(args, out=sys.stdout):
     """Run the GP described by parsed ``args``; return the result dict (also ``test.json``)."""
-    config = GPConfig(set_name=args.set_name, fitness=args.fitness, battles=args.battles)
+    config = _config(args)
     arena = get_arena(args.map)
     folder = args.out or os.path.join("runs", f"{config.set_name}-{config.fitness}-{args.seed}")
     os.makedirs(folder, exist_ok=True)
     checkpoint = os.path.join(folder, "checkpoint.json")
-    toolbox = make_toolbox(config, arena, DEFAULT_RULES, args.seed)
+    if isinstance(config, CGPConfig):
+        toolbox = make_cgp_toolbox(config, arena, DEFAULT_RULES, args.seed)
+        extra_step = cgp_extra_step
+    else:
+        toolbox = make_toolbox(config, arena, DEFAULT_RULES, args.seed)
+        extra_step = None
     meta = _meta(args, config)
     if args.resume:
         state, old_meta = load_checkpoint(args.resume, toolbox)
@@ -120,6 +160,7 @@ def run(args, out=sys.stdout):
             chunks=chunks,
             deadline=deadline,
             on_generation=on_generation,
+            extra_step=extra_step,
         )
     except KeyboardInterrupt:
         interrupted = True
@@ -139,27 +180,30 @@ def finish(state, toolbox, arena, args, folder, out, interrupted=False):
     best = state.hall_of_fame[0]
     best_path = os.path.join(folder, "best.txt")
     comments = [f"best of {state.generation} generations, seed {args.seed}, map {args.map}"]
-    save_behaviour(best_path, best, toolbox.config.set_name, comments)
-    result.update(best=str(best), best_file=best_path, fitness=list(best.fitness.values))
+    behaviour, selector, text = [best], None, None
+    if isinstance(toolbox.config, CGPConfig):
+        spec = toolbox.context
+        labels = None if spec.has_points else spec.labels(arena)
+        text = format_genes(best, toolbox.config.set_name, spec, labels, comments)
+        behaviour, selector = [g.tree for g in best], spec.selector(best, arena, DEFAULT_RULES)
+    save_behaviour(best_path, best, toolbox.config.set_name, comments, text=text)
+    result.update(best=describe(best)[0], best_file=best_path, fitness=list(best.fitness.values))
     if args.test_battles and not interrupted:
         from soldier_deap.engine.play import tally
         from soldier_deap.rng import TEST_FIRST_BATTLE
 
         started = time.monotonic()
         t = tally(
-            [best], arena, DEFAULT_RULES, args.seed, args.test_battles,
-            pset=toolbox.pset, first_battle=TEST_FIRST_BATTLE,
+            behaviour, arena, DEFAULT_RULES, args.seed, args.test_battles,
+            pset=toolbox.pset, selector=selector, first_battle=TEST_FIRST_BATTLE,
         )  # fmt: skip
         result["test"] = scores.summary(t)
         result["test_seconds"] = time.monotonic() - started
         print(scores.format_rates(t), file=out)
     _write_json(os.path.join(folder, "test.json"), result)
-    try:
-        from soldier_deap.review.plots import plot_run
+    from soldier_deap.review.plots import plot_run
 
-        plot_run(logbook_entries(state.logbook), os.path.join(folder, "progress.png"))
-    except ImportError:
-        pass
+    plot_run(logbook_entries(state.logbook), os.path.join(folder, "progress.png"))
     return result
 
 
@@ -170,10 +214,23 @@ def _write_json(path, data):
     os.replace(tmp, path)
 
 
-def main(argv=None, set_name="stack", fitness=scores.DEFAULT_FITNESS, description=None):
-    """Parse the command line and run; returns an exit status."""
+def main(
+    argv=None,
+    set_name="stack",
+    fitness=scores.DEFAULT_FITNESS,
+    description=None,
+    context=None,
+    evolve_contexts=False,
+):
+    """Parse the command line and run; returns an exit status.
+
+    With ``context`` (``rooms``, ``stages``, ``nearest xy``, ``nearest generic``)
+    the run is contextual GP, with its options (:func:`add_cgp_arguments`).
+    """
     parser = argparse.ArgumentParser(description=description or "Evolve a soldier behaviour.")
     add_run_arguments(parser, set_name, fitness)
+    if context is not None:
+        add_cgp_arguments(parser, context, evolve_contexts)
     args = parser.parse_args(argv)
     try:
         run(args)

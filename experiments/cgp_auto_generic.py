@@ -1,0 +1,22 @@
+"""Contextual GP, context nearest generic, evolved automatically.
+
+Context points move, and new genes grow by specialization.
+
+Stack set, staged fitness. Run as `python experiments/cgp_auto_generic.py` or distributed as
+`python -m scoop experiments/cgp_auto_generic.py`; `--resume OUT/checkpoint.json` continues a run.
+"""
+
+import sys
+
+from soldier_deap.evolution.run import main
+
+if __name__ == "__main__":
+    status = main(
+        set_name="stack",
+        fitness="staged",
+        description=__doc__,
+        context="nearest generic",
+        evolve_contexts=True,
+    )
+    if status:  # a plain exit: SCOOP reports SystemExit(0) as an error
+        sys.exit(status)

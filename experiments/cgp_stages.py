@@ -1,0 +1,22 @@
+"""Contextual GP, context stages, defined by hand and held fixed.
+
+Between generations the best individuals' genes are refined one at a time.
+
+Stack set, staged fitness. Run as `python experiments/cgp_stages.py` or distributed as
+`python -m scoop experiments/cgp_stages.py`; `--resume OUT/checkpoint.json` continues a run.
+"""
+
+import sys
+
+from soldier_deap.evolution.run import main
+
+if __name__ == "__main__":
+    status = main(
+        set_name="stack",
+        fitness="staged",
+        description=__doc__,
+        context="stages",
+        evolve_contexts=False,
+    )
+    if status:  # a plain exit: SCOOP reports SystemExit(0) as an error
+        sys.exit(status)

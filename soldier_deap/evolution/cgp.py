@@ -1,0 +1,232 @@
+"""Contextual GP runs: the toolbox, specialization and refinement steps (the paper's CGP).
+
+:func:`make_cgp_toolbox` returns a ``deap.base.Toolbox`` with the same names as
+the GP toolbox (:mod:`.toolbox`), so the same generational loop
+(:func:`.algorithms.eaSoldier`) runs it: individuals are lists of genes,
+``mate`` is contextual crossover and ``mutate`` single- or multi-gene
+mutation (:mod:`.cgp_operators`); selection is unchanged (tournament of two).
+
+Between generations, :func:`cgp_extra_step` adds what the paper adds:
+
+- automatic contexts (``nearest`` points): every ``specialize_every``
+  generations the best individual tries to grow a new gene
+  (:func:`.specialize.specialize`); a success joins the next population;
+- manual contexts (rooms, stages; fixed): every ``refine_every`` generations
+  each gene of the best individuals is refined by a small GP with the other
+  genes held fixed, and the refined individuals are put back into the
+  population (the paper's alternation).
+"""
+
+import random
+from dataclasses import dataclass, field
+
+from deap import base, creator, tools
+
+from soldier_deap import scores
+from soldier_deap.evolution import cgp_operators, operators
+from soldier_deap.evolution.evaluate import EvalSpec, Evaluator, tallies_of
+from soldier_deap.evolution.specialize import specialize
+from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
+from soldier_deap.genes import ContextSpec, Gene
+from soldier_deap.rules import DEFAULT_RULES
+
+
+@dataclass(frozen=True)
+class CGPConfig:
+    """The settings of a contextual GP run (GP settings in ``gp``).
+
+    ``context`` is ``rooms``, ``stages``, ``nearest xy`` or ``nearest generic``;
+    ``genes`` the initial number of genes of ``nearest`` individuals (rooms and
+    stages have one gene per room or stage); ``evolve_contexts`` lets points
+    move (automatic contexts).
+    """
+
+    gp: GPConfig = field(default_factory=GPConfig)
+    context: str = "rooms"
+    genes: int = 2
+    evolve_contexts: bool = False
+    nearest_share: float = 0.6
+    several: float = 0.5
+    context_chance: float = 0.1
+    step: float = 0.1
+    max_genes: int = 8
+    specialize_every: int = 25
+    specialize_options: tuple = (
+        ("fixed_generations", 10),
+        ("patience", 10),
+        ("max_generations", 30),
+    )
+    refine_every: int = 25
+    refine_best: int = 2
+    refine_generations: int = 5
+    refine_size: int = 12
+
+    def __post_init__(self):
+        """Validate the settings; errors name the field and the value."""
+        spec = ContextSpec.from_text(self.context)
+        if spec.has_points and self.genes < 1:
+            raise ValueError(f"CGPConfig.genes must be >= 1, got {self.genes}")
+        for name in ("nearest_share", "several", "context_chance"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"CGPConfig.{name} must be in [0, 1], got {getattr(self, name)}")
+        for name in ("specialize_every", "refine_every", "refine_best", "refine_generations"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"CGPConfig.{name} must be >= 0, got {getattr(self, name)}")
+
+    @property
+    def spec(self):
+        """The :class:`ContextSpec` of the run."""
+        return ContextSpec.from_text(self.context)
+
+    @property
+    def cxpb(self):
+        """Crossover probability (of the GP settings)."""
+        return self.gp.cxpb
+
+    @property
+    def mutpb(self):
+        """Mutation probability (of the GP settings)."""
+        return self.gp.mutpb
+
+    @property
+    def set_name(self):
+        """The primitive set's name."""
+        return self.gp.set_name
+
+    @property
+    def fitness(self):
+        """The fitness name."""
+        return self.gp.fitness
+
+
+def contextual_class(fitness):
+    """Return the ``creator`` class of contextual individuals (a ``list`` of genes)."""
+    weights = scores.get_fitness(fitness).weights
+    key = fitness.replace("-", "_")
+    fitness_name, individual_name = f"Fitness_{key}", f"Contextual_{key}"
+    if not hasattr(creator, fitness_name):
+        creator.create(fitness_name, base.Fitness, weights=weights)
+    if not hasattr(creator, individual_name):
+        creator.create(
+            individual_name, list, fitness=getattr(creator, fitness_name), tally=None,
+            last_variation=None,
+        )  # fmt: skip
+    return getattr(creator, individual_name)
+
+
+def make_cgp_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
+    """Return a ``deap.base.Toolbox`` for a contextual GP run (see the module docstring)."""
+    gp_toolbox = make_toolbox(config.gp, arena, rules, seed)
+    pset, spec = gp_toolbox.pset, config.spec
+    individual = contextual_class(config.fitness)
+    count = config.genes if spec.has_points else len(spec.labels(arena))
+    toolbox = base.Toolbox()
+    toolbox.pset, toolbox.config, toolbox.arena, toolbox.rules = pset, config, arena, rules
+    toolbox.context = spec
+    toolbox.spec = EvalSpec.make(
+        config.set_name, config.fitness, arena, rules, seed, config.gp.battles, context=spec
+    )
+    toolbox.register(
+        "genes", cgp_operators.genesFromRandom, count, pset, spec,
+        config.gp.init_min, config.gp.init_max, arena, rules,
+    )  # fmt: skip
+    toolbox.register("individual", tools.initIterate, individual, toolbox.genes)
+    toolbox.register("population", tools.initRepeat, list, toolbox.individual)
+    toolbox.register("individual_from", individual)
+    toolbox.register("evaluate", Evaluator(toolbox.spec))
+    toolbox.register("select", tools.selTournament, tournsize=config.gp.tournament)
+    toolbox.register("mutate_tree", gp_toolbox.mutate)
+    toolbox.register(
+        "mate", cgp_operators.cxContextual, pset=pset, spec=spec,
+        evolve_contexts=config.evolve_contexts, nearest_share=config.nearest_share, rules=rules,
+    )  # fmt: skip
+    toolbox.register(
+        "mutate", cgp_operators.mutGenes, mutate_tree=gp_toolbox.mutate, spec=spec,
+        evolve_contexts=config.evolve_contexts, several=config.several,
+        context_chance=config.context_chance, step=config.step, rules=rules,
+    )  # fmt: skip
+    toolbox.register("map", map)
+    return toolbox
+
+
+def _fitness_of(gene_lists, toolbox, generation):
+    values = scores.get_fitness(toolbox.config.fitness).values
+    return [values(t) for t in tallies_of(gene_lists, toolbox.spec, generation)]
+
+
+def refine_gene(individual, index, toolbox, generation):
+    """Refine gene ``index`` of ``individual`` by a small GP, the other genes held fixed.
+
+    A population of ``refine_size`` variants of the gene's tree (the original
+    and mutants) evolves for ``refine_generations`` generations by tournament,
+    subtree crossover and mutation, each variant judged as the individual with
+    that tree in place, on generation ``generation``'s battles. Returns the
+    best individual found (a new one), or ``individual`` if none beat it.
+    """
+    config = toolbox.config
+
+    def with_tree(tree):
+        genes = [Gene(g.point, g.tree) for g in individual]
+        genes[index] = Gene(individual[index].point, tree)
+        return genes
+
+    base_tree = individual[index].tree
+    trees = [toolbox.clone(base_tree)]
+    trees += [
+        toolbox.mutate_tree(toolbox.clone(base_tree))[0] for _ in range(config.refine_size - 1)
+    ]
+    fits = _fitness_of([with_tree(t) for t in trees], toolbox, generation)
+    baseline = fits[0]
+    best_tree, best_fit = trees[0], baseline
+    for _ in range(config.refine_generations):
+        children = [toolbox.clone(best_tree)]
+        while len(children) < config.refine_size:
+            a, b = (max(random.sample(range(len(trees)), 2), key=lambda i: fits[i]) for _ in "ab")
+            child = toolbox.clone(trees[a])
+            if random.random() < config.cxpb:
+                operators.cxSubtree(child, toolbox.clone(trees[b]), toolbox.pset)
+                if len(child) > toolbox.rules.max_nodes or child.height > toolbox.rules.max_height:
+                    child = toolbox.clone(trees[a])
+            else:
+                (child,) = toolbox.mutate_tree(child)
+            children.append(child)
+        trees, fits = children, _fitness_of([with_tree(t) for t in children], toolbox, generation)
+        top = max(range(len(trees)), key=lambda i: fits[i])
+        if fits[top] > best_fit:
+            best_tree, best_fit = trees[top], fits[top]
+    if best_fit <= baseline:
+        return individual
+    refined = toolbox.individual_from(with_tree(best_tree))
+    return refined
+
+
+def cgp_extra_step(population, toolbox, generation):
+    """The step between generations of a contextual run; returns individuals to insert."""
+    config, spec = toolbox.config, toolbox.context
+    ranked = sorted(population, key=lambda ind: ind.fitness, reverse=True)
+    if spec.has_points and config.evolve_contexts:
+        if not config.specialize_every or (generation + 1) % config.specialize_every:
+            return []
+        best = ranked[0]
+        if len(best) >= config.max_genes:
+            return []
+        grown, _report = specialize(
+            best,
+            lambda gene_lists: _fitness_of(gene_lists, toolbox, generation),
+            toolbox.pset,
+            spec,
+            toolbox_mutate=toolbox.mutate_tree,
+            rules=toolbox.rules,
+            **dict(config.specialize_options),
+        )
+        return [] if grown is best else [toolbox.individual_from(grown)]
+    if not config.refine_every or (generation + 1) % config.refine_every:
+        return []
+    refined = []
+    for ind in ranked[: config.refine_best]:
+        current = ind
+        for index in range(len(ind)):
+            current = refine_gene(current, index, toolbox, generation)
+        if current is not ind:
+            refined.append(current)
+    return refined
