@@ -51,10 +51,12 @@ class CGPConfig:
     step: float = 0.1
     max_genes: int = 8
     specialize_every: int = 25
+    # The paper: contexts held fixed for about 100 generations of the competition,
+    # which gives up after 200 generations without progress.
     specialize_options: tuple = (
-        ("fixed_generations", 10),
-        ("patience", 10),
-        ("max_generations", 30),
+        ("fixed_generations", 100),
+        ("patience", 200),
+        ("max_generations", 400),
     )
     refine_every: int = 25
     refine_best: int = 2

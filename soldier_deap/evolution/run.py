@@ -55,6 +55,18 @@ def add_run_arguments(parser, set_name="stack", fitness=scores.DEFAULT_FITNESS):
     return parser
 
 
+def _budget(text):
+    try:
+        fixed, patience, most = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected three integers FIXED,PATIENCE,MAX, got {text!r}"
+        ) from None
+    if min(fixed, patience, most) < 0:
+        raise argparse.ArgumentTypeError(f"generation counts must be >= 0, got {text!r}")
+    return fixed, patience, most
+
+
 def add_cgp_arguments(parser, context="rooms", evolve_contexts=False):
     """Add the options of a contextual GP run to an ``argparse`` parser."""
     parser.add_argument(
@@ -67,6 +79,13 @@ def add_cgp_arguments(parser, context="rooms", evolve_contexts=False):
     )
     parser.add_argument("--specialize-every", type=non_negative_int, default=25, metavar="G")
     parser.add_argument("--refine-every", type=non_negative_int, default=25, metavar="G")
+    parser.add_argument(
+        "--specialize-budget",
+        type=_budget,
+        default=(100, 200, 400),
+        metavar="FIXED,PATIENCE,MAX",
+        help="specialization: generations with fixed contexts, patience, most generations",
+    )
     return parser
 
 
@@ -81,6 +100,13 @@ def _config(args):
         max_genes=args.max_genes,
         evolve_contexts=args.evolve_contexts,
         specialize_every=args.specialize_every,
+        specialize_options=tuple(
+            zip(
+                ("fixed_generations", "patience", "max_generations"),
+                args.specialize_budget,
+                strict=True,
+            )
+        ),
         refine_every=args.refine_every,
     )
 

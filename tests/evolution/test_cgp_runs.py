@@ -101,7 +101,7 @@ def test_refining_a_gene_never_makes_the_individual_worse():
 )
 def test_cgp_experiment_scripts_run_on_a_tiny_budget(script, tmp_path):
     args = [script, *TINY, "--out", "out", "--test-battles", "500"]
-    args += ["--specialize-every", "1", "--refine-every", "1"]
+    args += ["--specialize-every", "1", "--refine-every", "1", "--specialize-budget", "2,2,4"]
     done = run_script(args, tmp_path)
     assert done.returncode == 0, done.stderr
     assert "Successful test" in done.stdout
@@ -112,6 +112,7 @@ def test_cgp_experiment_scripts_run_on_a_tiny_budget(script, tmp_path):
 
 def test_a_cgp_run_under_scoop_matches_the_plain_run(tmp_path):
     common = ["cgp_auto_xy.py", *TINY, "--test-battles", "0", "--specialize-every", "1"]
+    common += ["--specialize-budget", "1,2,3"]
     plain = run_script([*common, "--out", "a"], tmp_path)
     assert plain.returncode == 0, plain.stderr
     scooped = run_script([*common, "--out", "b"], tmp_path, "-m", "scoop", "-n", "2")
