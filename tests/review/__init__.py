@@ -1,0 +1,1 @@
+"""Tests of soldier_deap.review."""
