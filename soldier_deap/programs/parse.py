@@ -206,6 +206,19 @@ def parse_program(text, pset, check_limits=True):
     malformed or non-finite number, or a tree beyond the size limits of
     ``pset.rules``. ADF calls inside ADF bodies are repaired to 0.0.
     """
+    nodes = _fast_nodes(text, pset)
+    if nodes is None:  # not a plain valid line: the careful reader says what is wrong
+        nodes = _careful_nodes(text, pset, check_limits)
+    tree = sets.repair(gp.PrimitiveTree(nodes), pset)
+    if check_limits:
+        try:
+            sets.check_limits(tree, pset.rules)
+        except ValueError as error:
+            raise ProgramSyntaxError(str(error), 1) from None
+    return tree
+
+
+def _careful_nodes(text, pset, check_limits=True):
     parser = _Parser(text, pset)
     if not parser.tokens:
         raise ProgramSyntaxError("empty program", 1)
@@ -216,13 +229,84 @@ def parse_program(text, pset, check_limits=True):
     kind, value, column = parser.peek()
     if kind != "end":
         raise ProgramSyntaxError(f"unexpected {value!r} after the end of the program", column)
-    tree = sets.repair(gp.PrimitiveTree(parser.nodes), pset)
-    if check_limits:
-        try:
-            sets.check_limits(tree, pset.rules)
-        except ValueError as error:
-            raise ProgramSyntaxError(str(error), 1) from None
-    return tree
+    return parser.nodes
+
+
+_FAST_TOKEN = re.compile(r"[^\s(),]+|[(),]")
+
+
+def _parameter_index(pset):
+    index = getattr(pset, "_parameter_index", None)
+    if index is None:
+        index = {}
+        for type_ in sets.PARAMETER_TYPES:
+            for term in pset.terminals.get(type_, ()):
+                index.setdefault((type_, term.value), term)
+        pset._parameter_index = index
+    return index
+
+
+def _fast_nodes(text, pset):
+    """The nodes of a valid line, read quickly; ``None`` at the first doubt.
+
+    Evolution parses every program it sends to a worker, so the common case of
+    a well-formed line takes this short path; anything unusual (a bad token, a
+    wrong type, a missing comma, a parameter out of range, ``nan``) returns
+    ``None`` and the careful reader above gives the error with its column.
+    """
+    tokens = _FAST_TOKEN.findall(text)
+    nodes, frames = [], []  # frames: [argument types, index of the child being read]
+    known, mapping, parameters = pset.nodes, pset.mapping, _parameter_index(pset)
+    expected, i, n = sets.Program, 0, len(tokens)
+    while True:
+        if i >= n:
+            return None
+        token = tokens[i]
+        i += 1
+        spec = known.get(token)
+        if spec is not None:
+            args, ret = spec
+            if ret is not expected:
+                return None
+            nodes.append(mapping[token])
+            if args:
+                if i >= n or tokens[i] != "(":
+                    return None
+                i += 1
+                frames.append([args, 0])
+                expected = args[0]
+                continue
+            if i < n and tokens[i] == "(":
+                return None
+        elif expected in sets.PARAMETER_TYPES:
+            if not _INTEGER.fullmatch(token):
+                return None
+            node = parameters.get((expected, int(token)))
+            if node is None:
+                return None
+            nodes.append(node)
+        elif expected is sets.Number and _FLOAT.fullmatch(token):
+            value = float(token)
+            if not math.isfinite(value):
+                return None
+            nodes.append(sets.constant(pset, value))
+        else:
+            return None
+        while frames:
+            frame = frames[-1]
+            frame[1] += 1
+            if frame[1] < len(frame[0]):
+                if i >= n or tokens[i] != ",":
+                    return None
+                i += 1
+                expected = frame[0][frame[1]]
+                break
+            if i >= n or tokens[i] != ")":
+                return None
+            i += 1
+            frames.pop()
+        else:
+            return nodes if i == n else None
 
 
 def format_program(tree):

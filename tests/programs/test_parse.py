@@ -130,8 +130,26 @@ def test_typed_set_checks_types_of_children():
 def test_a_tree_beyond_the_limits_is_refused():
     pset = sets.make_plain_set(Rules(max_height=4))
     deep = "RETURN(ADD(ADD(ADD(ADD(1.0, 1.0), 1.0), 1.0), 1.0)" + BODIES
-    with pytest.raises(ProgramSyntaxError, match="higher than the limit of 4"):
+    with pytest.raises(ProgramSyntaxError, match="height 5, more than the limit 4"):
         parse_program(deep, pset)
     wide = "RETURN(" + "ADD(1.0, " * 1000 + "1.0" + ")" * 1000 + BODIES
-    with pytest.raises(ProgramSyntaxError, match="more than the limit of 2000 nodes"):
+    with pytest.raises(ProgramSyntaxError, match="nodes, more than the limit 2000"):
         parse_program(wide, sets.make_plain_set(Rules(max_height=2000)))
+
+
+@pytest.mark.parametrize("name", sorted(sets.PRIMITIVE_SETS))
+def test_the_quick_and_the_careful_reader_build_the_same_nodes(name):
+    from soldier_deap.programs.parse import _careful_nodes, _fast_nodes
+
+    pset = sets.make_pset(name)
+    rng = random.Random(12)
+    for _ in range(200):
+        line = str(sets.gen_program(pset, 1, 7, rng=rng))
+        fast = _fast_nodes(line, pset)
+        assert fast is not None
+        careful = _careful_nodes(line, pset)
+        assert [(n.name, getattr(n, "value", None)) for n in fast] == [
+            (n.name, getattr(n, "value", None)) for n in careful
+        ]
+    for line, _, _ in BAD_LINES:
+        assert _fast_nodes(line, sets.make_stack_set()) is None
