@@ -1,4 +1,4 @@
-"""The ``soldier-deap`` command: ``evolve``, ``test``, ``maps`` and ``show``.
+"""The ``soldier-deap`` command: ``evolve``, ``test``, ``maps``, ``show`` and ``replay``.
 
 ``soldier-deap test PROGRAM_FILE`` is the paper's test program: it plays many
 battles of one behaviour (on battle indices no evolution run trains on,
@@ -8,6 +8,7 @@ with their 95% Wilson intervals.
 
 import argparse
 import json
+import os
 import sys
 
 from soldier_deap import rng, scores
@@ -121,6 +122,90 @@ def _cmd_show(args):
     return 0
 
 
+def _replay_checks(args):
+    """Check the replay options before any battle is played; return ``(kind, steps)``."""
+    from soldier_deap.review.battle_log import PICKS
+
+    if args.pick is not None and args.pick not in PICKS:
+        raise ValueError(f"unknown --pick {args.pick!r} (picks: {', '.join(PICKS)})")
+    kind = None
+    if args.out is not None:
+        kind = os.path.splitext(args.out)[1].lower()[1:]
+        if kind not in ("gif", "png"):
+            raise ValueError(
+                f"--out {args.out!r}: the file must end in .gif (an animation) "
+                "or .png (a strip of chosen steps)"
+            )
+    if args.out is None and not args.ascii and args.log is None:
+        raise ValueError("nothing to write: give --out FILE.gif|FILE.png, --ascii or --log FILE")
+    if args.delay is not None and (not args.ascii or args.delay < 0):
+        raise ValueError("--delay is seconds >= 0 between the frames of --ascii")
+    steps = None
+    if args.steps is not None:
+        if kind != "png":
+            raise ValueError("--steps chooses the panels of a PNG strip: give --out FILE.png")
+        try:
+            steps = [int(word) for word in args.steps.split(",")]
+        except ValueError:
+            raise ValueError(
+                f"--steps takes step numbers separated by commas, like 1,5,10; got {args.steps!r}"
+            ) from None
+    for path in (args.out, args.log):
+        folder = os.path.dirname(os.path.abspath(path)) if path else None
+        if folder and not os.path.isdir(folder):
+            raise FileNotFoundError(f"no folder {folder!r} to write {path!r} in")
+    return kind, steps
+
+
+def _cmd_replay(args):
+    from soldier_deap.review import battle_log as logs
+    from soldier_deap.review import replay
+
+    kind, steps = _replay_checks(args)
+    behaviour = load_behaviour(args.behaviour)
+    arena = get_arena(args.map)
+    how = ""
+    if args.battle is not None:
+        index = args.battle
+    elif args.pick is not None:
+        index, _ = logs.find_battle(behaviour, arena, args.seed, args.pick)
+        what = {"first-perfect": "first perfect win"}.get(args.pick, args.pick.replace("-", " "))
+        how = f", the {what} of the test battles"
+    else:
+        index = rng.TEST_FIRST_BATTLE
+    events = logs.battle_log(behaviour, arena, args.seed, index)
+    outcome = events[-1]["outcome"]
+    if args.pick is not None and not logs.PICKS[args.pick](logs.log_record(events)):
+        raise RuntimeError(f"the engines disagree on battle {index}: {outcome}")
+    if kind == "png":
+        steps = replay.check_steps(
+            events, steps if steps is not None else replay.default_steps(events)
+        )
+    offset = index - rng.TEST_FIRST_BATTLE
+    name = f"{index} (2**40+{offset})" if offset >= 0 else str(index)
+    print(
+        f"{args.behaviour} on map {arena.map.name}, seed {args.seed}: battle {name}{how}: "
+        f"{outcome['result']} at step {outcome['steps']}, hits given {outcome['hits_given']}, "
+        f"taken {outcome['hits_taken']}"
+    )
+    if args.log is not None:
+        logs.write_log(args.log, events)
+        print(f"log of {len(events)} steps (the start included) written to {args.log}")
+    if kind == "gif":
+        frames = replay.save_gif(args.out, events, arena)
+        print(f"GIF of {frames} frames written to {args.out}")
+    elif kind == "png":
+        width, height = replay.save_strip(args.out, events, steps, arena)
+        print(
+            f"strip of steps {','.join(map(str, steps))} ({width}x{height}) written to {args.out}"
+        )
+    if args.ascii:
+        from soldier_deap.review.ascii import play_ascii
+
+        play_ascii(events, arena.map, 0.25 if args.delay is None else args.delay)
+    return 0
+
+
 def build_parser():
     """Return the ``argparse`` parser of the ``soldier-deap`` command."""
     parser = argparse.ArgumentParser(
@@ -155,6 +240,28 @@ def build_parser():
     show = sub.add_parser("show", help="print a behaviour's program(s)")
     show.add_argument("program")
     show.set_defaults(run=_cmd_show)
+
+    replay = sub.add_parser(
+        "replay", help="replay one battle exactly: a GIF, a PNG strip, ASCII frames, a log"
+    )
+    replay.add_argument("behaviour", help="behaviour file, or a shipped example")
+    replay.add_argument("--map", default=DEFAULT_MAP, help="shipped map name or map file")
+    replay.add_argument("--seed", type=non_negative_int, default=0)
+    which = replay.add_mutually_exclusive_group()
+    which.add_argument(
+        "--battle", type=non_negative_int, help="battle index (default: the first test battle)"
+    )
+    which.add_argument(
+        "--pick",
+        help="the first test battle that is a loss, perfect win, win or draw: "
+        "first-loss, first-perfect, first-win, first-draw",
+    )
+    replay.add_argument("--out", help="FILE.gif (every step) or FILE.png (a strip of --steps)")
+    replay.add_argument("--steps", help="the PNG strip's steps, e.g. 0,5,10 (default: 8 spread)")
+    replay.add_argument("--ascii", action="store_true", help="print the steps as ASCII frames")
+    replay.add_argument("--delay", type=float, help="seconds between ASCII frames (0.25)")
+    replay.add_argument("--log", help="write the battle log, JSON Lines, to this file")
+    replay.set_defaults(run=_cmd_replay)
     return parser
 
 

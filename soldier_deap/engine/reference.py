@@ -206,10 +206,11 @@ class Battle:
         return target
 
     def _hit(self, shooter_cell, target_cell, shooter_injured, target_moving):
+        """Draw one hit roll; return ``(hit, p)``, ``p`` the hit probability."""
         p = self.rules.hit_probability(
             self.arena.distance(shooter_cell, target_cell), shooter_injured, target_moving
         )
-        return self.stream.uniform() < p
+        return self.stream.uniform() < p, p
 
     def step(self):
         """Play step ``self.t + 1``; return the step's events as a dict."""
@@ -225,10 +226,14 @@ class Battle:
         good_shoots = action == codes.SHOOT
         # 2. shoot: both shots at once, good's roll first
         good_hit = bad_hit = False
-        if good_shoots and self.good_sees():
-            good_hit = self._hit(good.cell, bad.cell, good.health == codes.INJURED, False)
+        good_p = bad_p = None
+        good_aimed = good_shoots and self.good_sees()
+        if good_aimed:
+            good_hit, good_p = self._hit(good.cell, bad.cell, good.health == codes.INJURED, False)
         if bad_shoots:
-            bad_hit = self._hit(bad.cell, good.cell, bad.health == codes.INJURED, good_moving)
+            bad_hit, bad_p = self._hit(
+                bad.cell, good.cell, bad.health == codes.INJURED, good_moving
+            )
         if good_hit:
             bad.health += 1
             good.hurt_it = True
@@ -254,19 +259,38 @@ class Battle:
             "bad_shot": bad_shoots,
             "good_hit": good_hit,
             "bad_hit": bad_hit,
+            # the good soldier's shot was at a target it saw (a roll was drawn)
+            "good_aimed": good_aimed,
+            "good_p": good_p,  # hit probability of each roll, None without one
+            "bad_p": bad_p,
             **self.snapshot(),
         }
 
     def snapshot(self):
-        """The positions, facings and health of both soldiers, JSON-ready."""
+        """The state of both soldiers now, JSON-ready (see ``docs/replays.md``).
+
+        ``good``/``bad`` are ``[x, y, facing, health]``; ``ihb``/``iwg`` the
+        stack sizes and ``ihb_cells``/``iwg_cells`` their cells as ``[x, y]``,
+        bottom first; ``good_sees``/``bad_sees`` who sees whom with the facings
+        now; ``seen``/``hurt_it`` what the good soldier remembers; ``registers``
+        its registers R0.. as floats.
+        """
         good, bad = self.good, self.bad
         gx, gy = self.good_xy()
         bx, by = (int(v) for v in self.arena.cell_xy[bad.cell])
+        cell_xy = self.arena.cell_xy
         return {
             "good": [gx, gy, good.facing, good.health],
             "bad": [bx, by, bad.facing, bad.health],
             "ihb": len(good.ihb),
             "iwg": len(good.iwg),
+            "ihb_cells": [[int(cell_xy[c, 0]), int(cell_xy[c, 1])] for c in good.ihb],
+            "iwg_cells": [[int(cell_xy[c, 0]), int(cell_xy[c, 1])] for c in good.iwg],
+            "good_sees": self.good_sees(),
+            "bad_sees": self.bad_sees(),
+            "seen": good.seen,
+            "hurt_it": good.hurt_it,
+            "registers": [float(r) for r in good.registers],
         }
 
     def play(self, trajectory=False):
