@@ -1,0 +1,1 @@
+"""Tests of the Gymnasium and PettingZoo environments (soldier_deap.envs)."""
