@@ -112,14 +112,74 @@ def _cmd_evolve(args):
 
 def _cmd_show(args):
     behaviour = load_behaviour(args.program)
-    print(f"# set: {behaviour.set_name}")
-    if behaviour.context is not None:
-        print(f"# context: {behaviour.context.to_text()}")
-    for i, tree in enumerate(behaviour.trees):
-        where = f"gene {behaviour.contexts_[i]}: " if behaviour.context is not None else ""
-        print(f"# {len(tree)} nodes, height {tree.height}")
-        print(f"{where}{tree}")
+    counts = None
+    if args.battles:
+        from soldier_deap.engine.play import play
+
+        arena = get_arena(args.map)
+        trees, selector = behaviour.for_arena(arena)
+        _, counts = play(
+            trees, arena, seed=args.seed, battles=args.battles, pset=behaviour.pset(),
+            selector=selector, first_battle=rng.TEST_FIRST_BATTLE, hit_counts=True,
+        )  # fmt: skip
+        counts = counts if isinstance(counts, list) else [counts]
+    if not (args.listing or args.introns or args.tree or args.simplify):
+        print(format_behaviour_text(behaviour), end="")
+        return 0
+    if args.listing:
+        from soldier_deap.review.listing import behaviour_listing
+
+        print(behaviour_listing(behaviour, counts))
+    if args.introns or args.tree or args.simplify:
+        _show_introns(args, behaviour, counts)
     return 0
+
+
+def format_behaviour_text(behaviour):
+    """The behaviour file text of a loaded behaviour (one program or its genes)."""
+    from soldier_deap.programs.files import format_behaviour, format_genes
+
+    if behaviour.context is None:
+        return format_behaviour(behaviour.tree, behaviour.set_name, behaviour.comments)
+    labels = None if behaviour.context.has_points else behaviour.contexts_
+    return format_genes(
+        behaviour.genes, behaviour.set_name, behaviour.context, labels, behaviour.comments
+    )
+
+
+def _show_introns(args, behaviour, counts):
+    from soldier_deap.programs.files import Behaviour, save_behaviour
+    from soldier_deap.review.introns import intron_report, simplify
+    from soldier_deap.review.listing import gene_order
+    from soldier_deap.review.tree_picture import draw_tree
+
+    if counts is None:
+        raise BehaviourFileError("--introns, --tree and --simplify need hit counts: --battles N")
+    # play order -> file order (rooms and stages are played in the selector's order)
+    by_file = [None] * len(behaviour.trees)
+    for played, in_file in enumerate(gene_order(behaviour)):
+        by_file[in_file] = counts[played]
+    pset = behaviour.pset()
+    simplified = []
+    for i, tree in enumerate(behaviour.trees):
+        name = f"gene {behaviour.contexts_[i]}" if behaviour.context is not None else "program"
+        if args.introns:
+            print(f"== {name}")
+            print(intron_report(tree, pset, by_file[i]))
+        if args.tree:
+            root, ext = os.path.splitext(args.tree)
+            path = args.tree if len(behaviour.trees) == 1 else f"{root}-gene{i + 1}{ext}"
+            draw_tree(tree, by_file[i], path, title=f"{behaviour.source}: {name}")
+            print(f"tree picture written to {path}")
+        simplified.append(simplify(tree, pset, by_file[i]))
+    if args.simplify:
+        lean = Behaviour(
+            behaviour.set_name, simplified, args.simplify,
+            behaviour.comments + [f"simplified: never-evaluated nodes over {args.battles} battles"],
+            behaviour.context, behaviour.contexts_,
+        )  # fmt: skip
+        save_behaviour(args.simplify, None, lean.set_name, text=format_behaviour_text(lean))
+        print(f"simplified behaviour written to {args.simplify}")
 
 
 def _replay_checks(args):
@@ -237,8 +297,15 @@ def build_parser():
     add_run_arguments(evolve)
     evolve.set_defaults(run=_cmd_evolve)
 
-    show = sub.add_parser("show", help="print a behaviour's program(s)")
+    show = sub.add_parser("show", help="print a behaviour, its listing, introns, tree picture")
     show.add_argument("program")
+    show.add_argument("--listing", action="store_true", help="an indented, readable listing")
+    show.add_argument("--battles", type=non_negative_int, default=0, help="hit counts over N")
+    show.add_argument("--map", default=DEFAULT_MAP)
+    show.add_argument("--seed", type=non_negative_int, default=0)
+    show.add_argument("--introns", action="store_true", help="nodes never evaluated")
+    show.add_argument("--tree", metavar="PNG", help="draw the tree, shaded by hit counts")
+    show.add_argument("--simplify", metavar="FILE", help="write it without its introns")
     show.set_defaults(run=_cmd_show)
 
     replay = sub.add_parser(
