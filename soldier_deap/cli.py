@@ -135,6 +135,54 @@ def _cmd_show(args):
     return 0
 
 
+def _cmd_plot(args):
+    from soldier_deap.review import plots
+
+    if not args.out.endswith(".png"):
+        raise BehaviourFileError(f"--out must name a .png file, got {args.out!r}")
+    source = args.source
+    if os.path.isdir(source):
+        source = os.path.join(source, "log.jsonl")
+    if source.endswith(".jsonl"):
+        entries = _read_run_log(source)
+        plots.plot_run(entries, args.out, title=os.path.dirname(os.path.abspath(source)))
+        print(f"{len(entries)} generations plotted to {args.out}")
+        return 0
+    behaviour = load_behaviour(source)
+    if behaviour.context is None:
+        raise BehaviourFileError(f"{source}: gene usage needs a contextual behaviour (genes)")
+    arena = get_arena(args.map)
+    trees, selector = behaviour.for_arena(arena)
+    counts = plots.gene_usage(trees, selector, arena, behaviour.pset(), args.seed, args.battles,
+                              first_battle=rng.TEST_FIRST_BATTLE)  # fmt: skip
+    if behaviour.context.has_points:
+        labels = [f"gene {i + 1} at {behaviour.contexts_[i]}" for i in range(len(trees))]
+    else:
+        labels = list(behaviour.context.labels(arena))
+    plots.plot_gene_usage(counts, arena, args.out, labels, title=f"{source} on {arena.map.name}")
+    print(f"gene usage over {args.battles} battles plotted to {args.out}")
+    return 0
+
+
+def _read_run_log(path):
+    entries = []
+    try:
+        with open(path, encoding="utf-8") as handle:
+            for number, line in enumerate(handle, 1):
+                if line.strip():
+                    try:
+                        entries.append(json.loads(line))
+                    except json.JSONDecodeError as error:
+                        raise BehaviourFileError(
+                            f"{path}:{number}: not a log line ({error})"
+                        ) from None
+    except FileNotFoundError:
+        raise FileNotFoundError(f"no run log {path!r}") from None
+    if not entries:
+        raise BehaviourFileError(f"{path}: the log holds no generation")
+    return entries
+
+
 def format_behaviour_text(behaviour):
     """The behaviour file text of a loaded behaviour (one program or its genes)."""
     from soldier_deap.programs.files import format_behaviour, format_genes
@@ -307,6 +355,14 @@ def build_parser():
     show.add_argument("--tree", metavar="PNG", help="draw the tree, shaded by hit counts")
     show.add_argument("--simplify", metavar="FILE", help="write it without its introns")
     show.set_defaults(run=_cmd_show)
+
+    plot = sub.add_parser("plot", help="plot a run from its log, or where a behaviour's genes run")
+    plot.add_argument("source", help="a run's log.jsonl or folder, or a contextual behaviour")
+    plot.add_argument("--out", required=True, metavar="PNG")
+    plot.add_argument("--map", default=DEFAULT_MAP)
+    plot.add_argument("--seed", type=non_negative_int, default=0)
+    plot.add_argument("--battles", type=positive_int, default=500, help="for gene usage")
+    plot.set_defaults(run=_cmd_plot)
 
     replay = sub.add_parser(
         "replay", help="replay one battle exactly: a GIF, a PNG strip, ASCII frames, a log"

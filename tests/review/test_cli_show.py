@@ -51,3 +51,28 @@ def test_show_simplify_writes_a_behaviour_that_plays_the_same_battles(tmp_path, 
 def test_show_introns_without_battles_is_a_clear_error(capsys):
     assert main(["show", "scout", "--introns"]) == 2
     assert "need hit counts: --battles N" in capsys.readouterr().err
+
+
+def test_plot_draws_a_run_log_and_gene_usage(tmp_path, capsys):
+    import json
+
+    from PIL import Image
+
+    log = tmp_path / "log.jsonl"
+    entry = {
+        "gen": 0,
+        "fitness": {"avg": [1.0, 0.2], "max": [1.0, 0.4]},
+        "size": {"avg": 30.0},
+        "best": {"success": 0.1, "perfect": 0.0, "found": 0.4, "killed": 0.1, "size": 30},
+    }
+    log.write_text("\n".join(json.dumps(dict(entry, gen=g)) for g in range(3)) + "\n")
+    assert main(["plot", str(tmp_path), "--out", str(tmp_path / "run.png")]) == 0
+    source = tmp_path / "rooms.txt"
+    source.write_text(ROOMS)
+    assert main(["plot", str(source), "--out", str(tmp_path / "use.png"), "--battles", "20"]) == 0
+    for name in ("run.png", "use.png"):
+        with Image.open(tmp_path / name) as image:
+            assert image.size[0] > 300
+    log.write_text("not json\n")
+    assert main(["plot", str(log), "--out", str(tmp_path / "x.png")]) == 2
+    assert "log.jsonl:1: not a log line" in capsys.readouterr().err
