@@ -302,6 +302,10 @@ class Battle:
                 events.append(event)
             if self.good.health >= codes.DEAD or self.bad.health >= codes.DEAD:
                 break
+        return self.record(events)
+
+    def record(self, trajectory=None):
+        """The :class:`BattleRecord` of the battle so far (RULES 8), from the good side."""
         good, bad = self.good, self.bad
         return BattleRecord(
             battle=self.index,
@@ -312,7 +316,7 @@ class Battle:
             loss=good.health >= codes.DEAD,
             steps=self.t,
             cells=len(good.visited),
-            trajectory=events,
+            trajectory=trajectory,
         )
 
 

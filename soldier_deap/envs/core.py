@@ -19,7 +19,8 @@ import numpy as np
 
 from soldier_deap import codes
 from soldier_deap.engine.closures import ActionTaken
-from soldier_deap.records import BattleRecord, Outcomes
+from soldier_deap.engine.reference import Battle
+from soldier_deap.records import Outcomes
 from soldier_deap.scores import POINT_UNITS, battle_point_units
 
 
@@ -215,17 +216,7 @@ def mirror(battle):
 
 def record(view):
     """Return the :class:`BattleRecord` of the battle so far, from ``view.good``'s side."""
-    me, enemy = view.good, view.bad
-    return BattleRecord(
-        battle=view.index,
-        found=me.seen,
-        hits_given=enemy.health,
-        hits_taken=me.health,
-        win=enemy.health >= codes.DEAD,
-        loss=me.health >= codes.DEAD,
-        steps=view.t,
-        cells=len(me.visited),
-    )
+    return Battle.record(view)
 
 
 def score_units(view, reward):

@@ -20,13 +20,13 @@ Between generations, :func:`cgp_extra_step` adds what the paper adds:
 import random
 from dataclasses import dataclass, field
 
-from deap import base, creator, tools
+from deap import base, tools
 
 from soldier_deap import scores
 from soldier_deap.evolution import cgp_operators, operators
 from soldier_deap.evolution.evaluate import EvalSpec, Evaluator, tallies_of
 from soldier_deap.evolution.specialize import specialize
-from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
+from soldier_deap.evolution.toolbox import GPConfig, individual_class, make_toolbox
 from soldier_deap.genes import ContextSpec, Gene
 from soldier_deap.rules import DEFAULT_RULES
 
@@ -103,17 +103,7 @@ class CGPConfig:
 
 def contextual_class(fitness):
     """Return the ``creator`` class of contextual individuals (a ``list`` of genes)."""
-    weights = scores.get_fitness(fitness).weights
-    key = fitness.replace("-", "_")
-    fitness_name, individual_name = f"Fitness_{key}", f"Contextual_{key}"
-    if not hasattr(creator, fitness_name):
-        creator.create(fitness_name, base.Fitness, weights=weights)
-    if not hasattr(creator, individual_name):
-        creator.create(
-            individual_name, list, fitness=getattr(creator, fitness_name), tally=None,
-            last_variation=None,
-        )  # fmt: skip
-    return getattr(creator, individual_name)
+    return individual_class(fitness, list, "Contextual", last_variation=None)
 
 
 def make_cgp_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):

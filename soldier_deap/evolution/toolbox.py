@@ -58,20 +58,25 @@ class GPConfig:
             raise ValueError(f"GPConfig.cxpb + mutpb must be <= 1, got {self.cxpb + self.mutpb}")
 
 
-def individual_class(fitness):
-    """Return the ``creator`` individual class (a ``PrimitiveTree``) for a fitness name.
+def individual_class(fitness, container=gp.PrimitiveTree, prefix="Soldier", **attributes):
+    """Return the ``creator`` individual class for a fitness name.
 
-    The classes (``creator.Fitness_staged``, ``creator.Soldier_staged``, ...)
-    are created on first use and reused after.
+    GP individuals are ``PrimitiveTree`` s (``creator.Soldier_staged``, ...);
+    contextual GP passes ``list`` and its own prefix. The classes are created
+    on first use and reused after; every individual also has a ``tally``.
     """
     weights = scores.get_fitness(fitness).weights
     key = fitness.replace("-", "_")
-    fitness_name, individual_name = f"Fitness_{key}", f"Soldier_{key}"
+    fitness_name, individual_name = f"Fitness_{key}", f"{prefix}_{key}"
     if not hasattr(creator, fitness_name):
         creator.create(fitness_name, base.Fitness, weights=weights)
     if not hasattr(creator, individual_name):
         creator.create(
-            individual_name, gp.PrimitiveTree, fitness=getattr(creator, fitness_name), tally=None
+            individual_name,
+            container,
+            fitness=getattr(creator, fitness_name),
+            tally=None,
+            **attributes,
         )
     return getattr(creator, individual_name)
 

@@ -5,6 +5,9 @@ the picture is ``y = i + 1`` and column ``j`` is ``x = j + 1``; every cell
 the picture does not cover is wall. ``#`` is wall and ``.`` floor, and a
 lower-case letter is a floor cell with a name: ``g`` places the good soldier,
 ``b`` the bad one, any other letter is a mark the test can refer to.
+
+The rule tests assert their preconditions about sight, so a test whose picture
+does not show what it means fails loudly rather than passing by accident.
 """
 
 import textwrap

@@ -1,11 +1,7 @@
 """The reference engine against RULES.md section 8, Scores: the battle record and its scores.
 
-Each test is named for the rule it checks. Situations are drawn as pictures
-(see :mod:`tests.engine.situations`, which also holds the pictures these
-modules share): ``g`` is the good soldier, ``b`` the bad one, other lower-case
-letters are marks; the picture's top-left is ``x = 1, y = 1``. Preconditions
-about sight are asserted, so a test whose picture does not show what it means
-fails loudly rather than passing by accident.
+Each test is named for the rule it checks; situations are pictures (see
+:mod:`tests.engine.situations`).
 """
 
 from soldier_deap import codes
