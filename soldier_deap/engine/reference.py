@@ -212,8 +212,12 @@ class Battle:
         )
         return self.stream.uniform() < p, p
 
-    def step(self):
-        """Play step ``self.t + 1``; return the step's events as a dict."""
+    def step(self, events=True):
+        """Play step ``self.t + 1``; return its events as a dict (``None`` if not ``events``).
+
+        Building the event dict is most of a step's cost in this engine, so
+        :meth:`play` asks for it only when it keeps a trajectory.
+        """
         self.t += 1
         good, bad, arena = self.good, self.bad, self.arena
         # 1. decide, both on the state at the start of the step
@@ -250,6 +254,8 @@ class Battle:
         if bad_shoots:
             good.heard_step = self.t
             good.heard_direction = int(arena.toward[good.cell, bad.cell])
+        if not events:
+            return None
         return {
             "step": self.t,
             "gene": self.gene,
@@ -297,7 +303,7 @@ class Battle:
         """Play the battle to its end and return its :class:`BattleRecord`."""
         events = [{"step": 0, **self.snapshot()}] if trajectory else None
         while self.t < self.rules.steps:
-            event = self.step()
+            event = self.step(events=trajectory)
             if trajectory:
                 events.append(event)
             if self.good.health >= codes.DEAD or self.bad.health >= codes.DEAD:
