@@ -57,15 +57,17 @@ def new_logbook():
     return logbook
 
 
+def logbook_entry(logbook, i):
+    """Return entry ``i`` of a DEAP ``Logbook`` as a plain dict, its chapters merged in."""
+    merged = dict(logbook[i])
+    for name, chapter in logbook.chapters.items():
+        merged[name] = dict(chapter[i])
+    return merged
+
+
 def logbook_entries(logbook):
-    """Return a DEAP ``Logbook``'s entries as plain dicts, chapters merged in."""
-    entries = []
-    for i, entry in enumerate(logbook):
-        merged = dict(entry)
-        for name, chapter in logbook.chapters.items():
-            merged[name] = dict(chapter[i])
-        entries.append(merged)
-    return entries
+    """Return all of a DEAP ``Logbook``'s entries as plain dicts (see :func:`logbook_entry`)."""
+    return [logbook_entry(logbook, i) for i in range(len(logbook))]
 
 
 def statistics():
@@ -199,7 +201,7 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
         state.generation += 1
         state.elapsed += seconds
         if on_generation is not None:
-            on_generation(state, logbook_entries(state.logbook)[-1])
+            on_generation(state, logbook_entry(state.logbook, -1))
         if deadline is not None and time.monotonic() >= deadline:
             break
     return state
