@@ -51,6 +51,12 @@ def add_run_arguments(parser, set_name="stack", fitness=scores.DEFAULT_FITNESS):
     parser.add_argument("--resume", default=None, metavar="FILE", help="continue a checkpoint")
     parser.add_argument("--workers", type=positive_int, default=1, help="processes without SCOOP")
     parser.add_argument("--test-battles", type=non_negative_int, default=400_000)
+    parser.add_argument(
+        "--test-seed",
+        type=non_negative_int,
+        default=0,
+        help="seed of the final test (its battles are never training battles)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     return parser
 
@@ -220,7 +226,7 @@ def finish(state, toolbox, arena, args, folder, out, interrupted=False):
 
         started = time.monotonic()
         t = tally(
-            behaviour, arena, DEFAULT_RULES, args.seed, args.test_battles,
+            behaviour, arena, DEFAULT_RULES, args.test_seed, args.test_battles,
             pset=toolbox.pset, selector=selector, first_battle=TEST_FIRST_BATTLE,
         )  # fmt: skip
         result["test"] = scores.summary(t)

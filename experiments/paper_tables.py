@@ -1,0 +1,240 @@
+"""The paper's results tables: every technique, R runs each, tested on every map.
+
+Runs plain GP (points, then staged fitness), stack GP, typed GP and the four
+contextual GPs (rooms, stages, automatic xy, automatic generic) ``--runs``
+times each, with seeds derived from ``--seed``, the technique and the run
+(``soldier_deap.tables.SEED_RULE``), each under the same budget. Each run is
+one call of ``soldier_deap.evolution.run.run`` with the options of the
+technique's experiment script, into ``OUT/TECHNIQUE/run-R``; its champion is
+then tested on every other map of ``--maps`` (the training map's test is the
+run's own ``test.json``). Then ``docs/results.md`` and its figures are written
+from the run folders (``--report-only`` only does that).
+
+It resumes: a run whose folder holds a complete test and the tests on every
+map is not run again, an unfinished one continues from its checkpoint (with
+what is left of its ``--minutes``). Stop it with Ctrl-C and run the same
+command again. Run as ``python experiments/paper_tables.py`` or, with each
+run's evaluation distributed, ``python -m scoop experiments/paper_tables.py``.
+
+Default budget: 8 techniques x 3 runs = 24 runs of 4.5 minutes is 108
+minutes of evolution; a 400,000-battle test takes a few seconds, and a run
+overshoots its minutes by at most one generation (seconds; a contextual
+refinement or specialization step, up to about a minute): about two hours.
+"""
+
+import argparse
+import os
+import platform
+import shlex
+import subprocess
+import sys
+import time
+
+from soldier_deap import scores, tables
+from soldier_deap.arena import DEFAULT_MAP, get_arena, shipped_maps
+from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes
+from soldier_deap.cli import DEFAULT_TEST_BATTLES, test_behaviour
+from soldier_deap.evolution import parallel
+from soldier_deap.evolution.checkpoint import CheckpointError, read_checkpoint
+from soldier_deap.evolution.run import add_cgp_arguments, add_run_arguments, run
+from soldier_deap.programs.files import BehaviourFileError, load_behaviour
+from soldier_deap.results_page import write_report
+from soldier_deap.tables import TECHNIQUES, read_json, write_json
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DEFAULT_MINUTES = 4.5
+TEST_SEED = 0  # the seed of `soldier-deap test` and of every run's own final test
+"""The one seed of every champion's tests on the other maps."""
+
+
+def parse_args(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--runs", type=positive_int, default=3, help="runs per technique")
+    parser.add_argument("--techniques", nargs="+", choices=list(TECHNIQUES), default=None,
+                        metavar="NAME", help=f"a subset of: {' '.join(TECHNIQUES)}")  # fmt: skip
+    default_minutes = f"per run (default {DEFAULT_MINUTES} unless --generations)"
+    parser.add_argument("--minutes", type=positive_minutes, default=None, help=default_minutes)
+    parser.add_argument("--generations", type=positive_int, default=None, help="per run")
+    parser.add_argument("--population", type=positive_int, default=1000)
+    parser.add_argument("--battles", type=positive_int, default=120, help="per evaluation")
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="base of the seeds")
+    parser.add_argument("--map", default=DEFAULT_MAP, help="the training map")
+    parser.add_argument("--maps", nargs="+", default=None, help="test maps (default: shipped)")
+    parser.add_argument("--test-battles", type=positive_int, default=DEFAULT_TEST_BATTLES)
+    parser.add_argument("--test-seed", type=non_negative_int, default=TEST_SEED)
+    parser.add_argument("--out", default=os.path.join("runs", "paper_tables"))
+    parser.add_argument("--docs", default=os.path.join(ROOT, "docs"), help="report folder")
+    parser.add_argument("--report-only", action="store_true", help="write the report only")
+    parser.add_argument("--workers", type=positive_int, default=1, help="processes per run")
+    parser.add_argument("--quiet", action="store_true", help="no line per generation")
+    args = parser.parse_args(argv)
+    if args.runs > 99:
+        parser.error("--runs: at most 99")
+    args.techniques = args.techniques or list(TECHNIQUES)
+    args.maps = args.maps or shipped_maps()
+    if args.minutes is None and args.generations is None:
+        args.minutes = DEFAULT_MINUTES
+    return args
+
+
+def technique_args(name, argv):
+    """Parse ``argv`` the way technique ``name``'s experiment script would."""
+    technique = TECHNIQUES[name]
+    parser = argparse.ArgumentParser(prog=technique.script)
+    add_run_arguments(parser, technique.set_name, technique.fitness)
+    if technique.context is not None:
+        add_cgp_arguments(parser, technique.context, technique.evolve_contexts)
+    return parser.parse_args(argv)
+
+
+def _git(*command):
+    try:
+        done = subprocess.run(["git", *command], cwd=ROOT, capture_output=True, text=True,
+                              timeout=30)  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return done.stdout.strip() if done.returncode == 0 else None
+
+
+def machine(args):
+    """Describe this machine and software for the report."""
+    status = _git("status", "--porcelain", "--untracked-files=no")
+    return {
+        "cpu_count": os.cpu_count(),
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "commit": _git("rev-parse", "HEAD"),
+        "dirty": None if status is None else bool(status),
+        "scoop_workers": parallel.scoop_workers(),
+        "workers": args.workers,
+    }
+
+
+def budget_argv(args, checkpoint):
+    """Return the budget options of a run, with ``--resume`` if there is a checkpoint."""
+    minutes, generations = args.minutes, args.generations
+    if checkpoint:
+        data = read_checkpoint(checkpoint)
+        if minutes and minutes - data["elapsed"] / 60 <= 0:  # its time is spent: test it
+            return ["--generations", str(max(1, data["generation"])), "--resume", checkpoint]
+        if minutes:
+            minutes -= data["elapsed"] / 60
+    argv = ["--minutes", f"{minutes:.6g}"] if minutes else []
+    argv += ["--generations", str(generations)] if generations else []
+    return argv + (["--resume", checkpoint] if checkpoint else [])
+
+
+def test_done(folder, args):
+    """Whether ``folder`` holds a run's complete test of ``--test-battles`` battles."""
+    data = read_json(os.path.join(folder, "test.json")) or {}
+    return data.get("test", {}).get("n") == args.test_battles
+
+
+def ensure_run(name, number, args, command):
+    """Evolve (or continue) and test run ``number`` of ``name``; return what it did."""
+    folder = os.path.join(args.out, name, f"run-{number}")
+    paper_path = os.path.join(folder, "paper.json")
+    seed = tables.run_seed(args.seed, name, number)
+    budget = {"minutes": args.minutes, "generations": args.generations,
+              "population": args.population, "battles": args.battles}  # fmt: skip
+    record = read_json(paper_path) or {
+        "technique": name, "run": number, "seed": seed, "map": args.map, "budget": budget,
+        "script": TECHNIQUES[name].script, "sessions": [], "generalization_seconds": 0.0,
+    }  # fmt: skip
+    evolved = False
+    if not test_done(folder, args):
+        os.makedirs(folder, exist_ok=True)
+        checkpoint = os.path.join(folder, "checkpoint.json")
+        checkpoint = checkpoint if os.path.exists(checkpoint) else None
+        argv = ["--population", str(args.population), "--battles", str(args.battles),
+                "--seed", str(seed), "--map", args.map, "--out", folder,
+                "--test-battles", str(args.test_battles), "--test-seed", str(args.test_seed),
+                "--workers", str(args.workers),
+                *(["--quiet"] if args.quiet else []), *budget_argv(args, checkpoint)]  # fmt: skip
+        session = {"start": tables.now(), "argv": argv, "command": command,
+                   "resumed": bool(checkpoint), "machine": machine(args)}  # fmt: skip
+        record.update(seed=seed, map=args.map, budget=budget)
+        record["sessions"].append(session)
+        write_json(paper_path, record)
+        print(f"== {name} run {number}, seed {seed}" + (" (resumed)" if checkpoint else "")
+              + f" -> {folder}", flush=True)  # fmt: skip
+        started = time.monotonic()
+        try:
+            result = run(technique_args(name, argv))
+        finally:
+            session.update(end=tables.now(), wall_seconds=time.monotonic() - started)
+            write_json(paper_path, record)
+        if "test" not in result:  # run.py caught a Ctrl-C and saved the checkpoint
+            raise KeyboardInterrupt
+        evolved = True
+    elif record.get("budget") != budget:
+        print(f"note: {folder} was made with {record.get('budget')}; kept (delete it to redo it)")
+    tested = generalize(folder, record, args)
+    write_json(paper_path, record)
+    return evolved, tested
+
+
+def generalize(folder, record, args):
+    """Test the run's champion on every map of ``--maps`` but the training map."""
+    path = os.path.join(folder, "generalization.json")
+    data = read_json(path) or {}
+    if (data.get("test_seed"), data.get("battles")) != (args.test_seed, args.test_battles):
+        data = {"test_seed": args.test_seed, "battles": args.test_battles, "maps": {}}
+    todo = [m for m in args.maps if m != record["map"] and m not in data["maps"]]
+    if not todo:
+        return False
+    best = os.path.join(folder, "best.txt")
+    behaviour = load_behaviour(best)
+    record["test_seed"] = args.test_seed
+    for map_name in todo:
+        started = time.monotonic()
+        try:
+            tally = test_behaviour(behaviour, get_arena(map_name), args.test_battles,
+                                   args.test_seed, "fast", bar=False)  # fmt: skip
+            entry = {"applicable": True, "test": scores.summary(tally)}
+            shown = f"success {tally.wins / tally.n:.1%}"
+        except BehaviourFileError as error:
+            reason = str(error).removeprefix(f"{best}: ")
+            entry = {"applicable": False, "reason": f"not applicable: {reason}"}
+            shown = "not applicable"
+        entry["seconds"] = time.monotonic() - started
+        record["generalization_seconds"] = record.get("generalization_seconds", 0.0)
+        record["generalization_seconds"] += entry["seconds"]
+        data["maps"][map_name] = entry
+        write_json(path, data)
+        print(f"   {record['technique']} run {record['run']} on {map_name}: {shown}", flush=True)
+    return True
+
+
+def reproduce(args, command=""):
+    """Run what is missing, write the report; return ``dict(evolved, tested, report, status)``."""
+    evolved, tested, status = [], [], 0
+    if not args.report_only:
+        try:
+            for number in range(1, args.runs + 1):  # run 1 of every technique first
+                for name in args.techniques:
+                    did_evolve, did_test = ensure_run(name, number, args, command)
+                    evolved += [(name, number)] if did_evolve else []
+                    tested += [(name, number)] if did_test else []
+        except KeyboardInterrupt:
+            print("interrupted: run the same command again to continue", file=sys.stderr)
+            status = 130
+        except CheckpointError as error:
+            print(f"error: {error}", file=sys.stderr)
+            status = 2
+    report = write_report(args.out, args.docs, args.techniques, args.maps, command)
+    print(f"{report}: {len(evolved)} runs evolved, {len(tested)} champions tested on other maps")
+    return {"evolved": evolved, "tested": tested, "report": report, "status": status}
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    prefix = ["python", "-m", "scoop"] if parallel.scoop_running() else ["python"]
+    command = shlex.join([*prefix, "experiments/paper_tables.py", *argv])
+    return reproduce(parse_args(argv), command)["status"]
+
+
+if __name__ == "__main__":
+    status = main()
+    if status:  # a plain exit: SCOOP reports SystemExit(0) as an error
+        sys.exit(status)

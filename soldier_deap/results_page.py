@@ -1,0 +1,245 @@
+"""The markdown page of the paper's tables (``docs/results.md``), from run folders.
+
+:func:`write_report` is what ``experiments/paper_tables.py`` calls after its
+runs (and alone with ``--report-only``); the data and figures come from
+:mod:`soldier_deap.tables`.
+"""
+
+import os
+
+import numpy as np
+
+from soldier_deap import stats, tables
+from soldier_deap.tables import RATES, REFERENCE, TECHNIQUES, percent, spread
+
+
+def write_report(out, docs, names, maps, command=""):
+    """Write ``results.md``, ``results_success.png`` and ``results_curves.png`` into ``docs``.
+
+    Args:
+        out: The folder of the runs (``OUT/TECHNIQUE/run-R``).
+        docs: The folder to write into (created if needed).
+        names: The technique names to report, in order.
+        maps: The maps of the generalization table.
+        command: The command that made the report, quoted on the page.
+
+    Returns:
+        The path of the markdown file.
+    """
+    finished, unfinished = tables.load_runs(out, names)
+    os.makedirs(docs, exist_ok=True)
+    path = os.path.join(docs, "results.md")
+    text = markdown(finished, unfinished, tables.compare(finished), maps, out, command)
+    tmp = f"{path}.tmp{os.getpid()}"
+    with open(tmp, "w", encoding="utf-8") as handle:
+        handle.write(text)
+    os.replace(tmp, path)
+    tables.plot_success(finished, os.path.join(docs, "results_success.png"))
+    tables.plot_curves(finished, os.path.join(docs, "results_curves.png"))
+    return path
+
+
+def _table(header, rows):
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return lines
+
+
+def _paper(value):
+    return "--" if value is None else str(value)
+
+
+def _runs_cell(records, unfinished):
+    return f"{len(records)}" + (f" (+{unfinished} unfinished)" if unfinished else "")
+
+
+def _main_table(finished, unfinished):
+    header = ["Technique", "Runs"]
+    for rate in RATES:
+        header += [f"{rate.capitalize()}: paper", f"{rate.capitalize()}: ours"]
+    rows = []
+    for name, records in finished.items():
+        row = [f"`{name}`", _runs_cell(records, unfinished[name])]
+        for i, rate in enumerate(RATES):
+            row += [_paper(TECHNIQUES[name].paper[i]),
+                    spread([r["test"]["test"][rate]["rate"] for r in records])]  # fmt: skip
+        rows.append(row + [_median_int([r["test"]["generations"] for r in records])])
+    return _table([*header, "Generations"], rows)
+
+
+def _median_int(values):
+    return "--" if not values else f"{float(np.median(values)):g}"
+
+
+def _interval(rate):
+    return f"{percent(rate['rate'])} [{percent(rate['low'])}, {percent(rate['high'])}]"
+
+
+def _best_table(finished):
+    rows = []
+    for name, records in finished.items():
+        if not records:
+            rows.append([f"`{name}`", "--", "--", *["--"] * len(RATES), "--"])
+            continue
+        best = tables.best_run(records)
+        test = best["test"]["test"]
+        seed = best["paper"].get("seed", "?")
+        rows.append([f"`{name}`", best["run"], seed, *[_interval(test[r]) for r in RATES],
+                     f"{test['n']:,}"])  # fmt: skip
+    header = ["Technique", "Run", "Seed", *(r.capitalize() for r in RATES), "Test battles"]
+    return _table(header, rows)
+
+
+def _stats_table(finished, comparisons):
+    rows = []
+    for c in comparisons:
+        median = percent(float(np.median(tables.success_rates(finished[c["name"]]))))
+        kind = "exact" if c["exact"] else "normal"
+        min_p = "--" if c["min_p"] is None else f"{c['min_p']:.3g}"
+        rows.append([f"`{c['name']}`", c["n"], c["m"], median, f"{c['u']:g}",
+                     f"{c['p']:.3g} ({kind})", f"{c['holm']:.3g}", min_p,
+                     f"{c['a12']:.2f}", stats.a12_magnitude(c["a12"])])  # fmt: skip
+    header = ["Technique", "Runs", f"{REFERENCE} runs", "Median success", "U", "p",
+              "Holm p", "Smallest possible p", "A12", "Effect"]  # fmt: skip
+    return _table(header, rows)
+
+
+def _general_table(finished, maps):
+    notes, rows = [], []
+    for name, records in finished.items():
+        row = [f"`{name}`"]
+        for map_name in maps:
+            results = [tables.map_result(r, map_name) for r in records]
+            rates = [x["success"]["rate"] for x in results if isinstance(x, dict)]
+            reasons = sorted({x for x in results if isinstance(x, str)})
+            cell = [spread(rates)] if rates else []
+            for why in reasons:
+                notes.append(f"{len(notes) + 1}. `{name}` on `{map_name}`: {why}")
+                cell.append(f"n/a [{len(notes)}]")
+            row.append(" ".join(cell) or "--")
+        rows.append(row)
+    training = {r["paper"].get("map") for rs in finished.values() for r in rs}
+    header = ["Technique", *(f"{m} (training)" if m in training else m for m in maps)]
+    return _table(header, rows), notes
+
+
+def _budget(finished):
+    papers = [r["paper"] for rs in finished.values() for r in rs]
+    sessions = [s for p in papers for s in p.get("sessions", [])]
+
+    def distinct(values):
+        found = sorted({str(v) for v in values})
+        return ", ".join(found) if found else "unknown"
+
+    budgets = distinct(_budget_text(p.get("budget", {})) for p in papers)
+    machines = distinct(
+        f"{m.get('cpu_count')} CPUs, Python {m.get('python')}, {m.get('platform')}, "
+        f"SCOOP workers {m.get('scoop_workers', 1)}, --workers {m.get('workers', 1)}"
+        for m in (s.get("machine", {}) for s in sessions)
+    )
+    commits = distinct(
+        (m.get("commit") or "unknown") + (" (with uncommitted changes)" if m.get("dirty") else "")
+        for m in (s.get("machine", {}) for s in sessions)
+    )
+    wall = sum(s.get("wall_seconds", 0) for s in sessions)
+    wall += sum(p.get("generalization_seconds", 0) for p in papers)
+    starts = sorted(s["start"] for s in sessions if "start" in s)
+    ends = sorted(s["end"] for s in sessions if "end" in s)
+    dates = f"{starts[0]} to {ends[-1]}" if starts and ends else "unknown"
+    test_seeds = distinct(p.get("test_seed") for p in papers)
+    commands = distinct(s.get("command") for s in sessions if s.get("command"))
+    return [
+        f"- Budget of each run: {budgets}.",
+        f"- Seeds: {tables.SEED_RULE} (each run's seed is in the best-run table).",
+        f"- Every champion is tested with test seed {test_seeds} on battle indices from 2**40"
+        " (never training battles): on the training map by the run itself (`test.json`),"
+        " on the other maps afterwards; so all champions meet the same battles.",
+        f"- Machine: {machines}.",
+        f"- Commit: {commits}.",
+        f"- Dates (UTC): {dates}; total wall time of the runs and tests:"
+        f" {wall / 3600:.2f} hours = {wall / 60:.1f} minutes ({len(sessions)} sessions).",
+        f"- Commands: {commands}.",
+    ]
+
+
+def _budget_text(budget):
+    parts = []
+    if budget.get("minutes"):
+        parts.append(f"{budget['minutes']:g} minutes")
+    if budget.get("generations"):
+        parts.append(f"{budget['generations']} generations")
+    return (
+        f"{' or '.join(parts) or 'unknown'}, population {budget.get('population')}, "
+        f"{budget.get('battles')} battles per evaluation"
+    )
+
+
+def markdown(finished, unfinished, comparisons, maps, out, command=""):
+    """Return the text of ``results.md`` from loaded runs (:func:`tables.load_runs`)."""
+    battles = sorted({r["test"]["test"]["n"] for rs in finished.values() for r in rs})
+    runs = sorted({len(rs) for rs in finished.values()})
+    labels = [(name, TECHNIQUES[name]) for name in finished]
+    no_comparison = f"No comparison: `{REFERENCE}` or the other techniques have no finished run."
+    lines = [
+        "# Results: the paper's tables, reproduced",
+        "",
+        f"*Written by `experiments/paper_tables.py` on {tables.now()} from the run folders in"
+        f" `{out}`. Do not edit by hand: `--report-only` writes it again.*",
+        "",
+        f"Each technique was evolved {' or '.join(map(str, runs)) or 'no'} times, each run with"
+        " its own seed and the same budget; each run's champion (its `best.txt`) was tested"
+        f" by the paper's test program on {' or '.join(f'{b:,}' for b in battles) or 'no'}"
+        " battles (fast engine, battle indices no run trains on). Rates are percent of the"
+        " test battles: perfect (won, never hit), success (won), found (saw the enemy),"
+        " killed. Rules: `docs/engine.md`.",
+        "",
+        "## The paper and ours",
+        "",
+        *_main_table(finished, unfinished),
+        "",
+        "Paper: the best individual the paper reports, in percent as printed. Ours: the median"
+        " over the runs (min-max) of the champions' test rates. Generations: the median reached.",
+        "The paper's numbers are the best of runs of over 24 hours on 16 processors; ours are"
+        " every run of a much smaller budget (below), so medians are expected to be lower.",
+        "",
+        *(f"- `{n}`: {t.label}; {t.script}; paper: {t.source}." for n, t in labels),
+        "",
+        "## Best run of each technique",
+        "",
+        *_best_table(finished),
+        "",
+        "The champion with the highest test success (then perfect); brackets: 95% Wilson"
+        " intervals.",
+        "",
+        f"## Success against `{REFERENCE}`",
+        "",
+        *(_stats_table(finished, comparisons) if comparisons else [no_comparison]),
+        "",
+        f"Each technique's test success rates (one per run) against `{REFERENCE}`'s: the"
+        " two-sided Mann-Whitney U test (U counts the pairs of runs in which the technique"
+        " wins, ties one half; exact p-value over every split of the pooled ranks when the"
+        " samples are small, else the normal approximation with tie correction), Holm's"
+        " correction over all the comparisons of the table, and Vargha and Delaney's A12"
+        " (the chance that a run of the technique beats one of the reference; 0.5: no"
+        " difference). With few runs per technique no p-value can be small: see the column"
+        " of the smallest p-value the exact test could give.",
+        "",
+    ]
+    general, notes = _general_table(finished, maps)
+    lines += ["## Generalization: success on every map", "", *general, ""]
+    lines += ["Success, median (min-max) over the runs' champions, trained on the training"
+              " map. n/a: the champion cannot play there:", "", *notes, ""]  # fmt: skip
+    lines += [
+        "## Figures",
+        "",
+        "![Test success per run and technique](results_success.png)",
+        "",
+        "![The best individual's success per generation, every run](results_curves.png)",
+        "",
+        "## Budget and machine",
+        "",
+        *_budget(finished),
+    ]
+    if command:
+        lines.append(f"- This page: `{command}`.")
+    return "\n".join(lines) + "\n"
