@@ -3,7 +3,7 @@
 Runs plain GP (points, then staged fitness), stack GP, typed GP and the four
 contextual GPs (rooms, stages, automatic xy, automatic generic) ``--runs``
 times each, with seeds derived from ``--seed``, the technique and the run
-(``soldier_deap.tables.SEED_RULE``), each under the same budget. Each run is
+(``soldier_deap.reproduce.techniques.SEED_RULE``), each under the same budget. Each run is
 one call of ``soldier_deap.evolution.run.run`` with the options of the
 technique's experiment script, into ``OUT/TECHNIQUE/run-R``; its champion is
 then tested on every other map of ``--maps`` (the training map's test is the
@@ -30,7 +30,7 @@ import subprocess
 import sys
 import time
 
-from soldier_deap import scores, tables
+from soldier_deap import scores
 from soldier_deap.arena import DEFAULT_MAP, get_arena, shipped_maps
 from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes
 from soldier_deap.cli import DEFAULT_TEST_BATTLES, test_behaviour
@@ -38,8 +38,9 @@ from soldier_deap.evolution import parallel
 from soldier_deap.evolution.checkpoint import CheckpointError, read_checkpoint
 from soldier_deap.evolution.run import add_cgp_arguments, add_run_arguments, run
 from soldier_deap.programs.files import BehaviourFileError, load_behaviour
-from soldier_deap.results_page import write_report
-from soldier_deap.tables import TECHNIQUES, read_json, write_json
+from soldier_deap.reproduce import techniques
+from soldier_deap.reproduce.report import write_report
+from soldier_deap.reproduce.techniques import TECHNIQUES, read_json, write_json
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_MINUTES = 4.5
@@ -134,7 +135,7 @@ def ensure_run(name, number, args, command):
     """Evolve (or continue) and test run ``number`` of ``name``; return what it did."""
     folder = os.path.join(args.out, name, f"run-{number}")
     paper_path = os.path.join(folder, "paper.json")
-    seed = tables.run_seed(args.seed, name, number)
+    seed = techniques.run_seed(args.seed, name, number)
     budget = {"minutes": args.minutes, "generations": args.generations,
               "population": args.population, "battles": args.battles}  # fmt: skip
     record = read_json(paper_path) or {
@@ -151,7 +152,7 @@ def ensure_run(name, number, args, command):
                 "--test-battles", str(args.test_battles), "--test-seed", str(args.test_seed),
                 "--workers", str(args.workers),
                 *(["--quiet"] if args.quiet else []), *budget_argv(args, checkpoint)]  # fmt: skip
-        session = {"start": tables.now(), "argv": argv, "command": command,
+        session = {"start": techniques.now(), "argv": argv, "command": command,
                    "resumed": bool(checkpoint), "machine": machine(args)}  # fmt: skip
         record.update(seed=seed, map=args.map, budget=budget)
         record["sessions"].append(session)
@@ -162,7 +163,7 @@ def ensure_run(name, number, args, command):
         try:
             result = run(technique_args(name, argv))
         finally:
-            session.update(end=tables.now(), wall_seconds=time.monotonic() - started)
+            session.update(end=techniques.now(), wall_seconds=time.monotonic() - started)
             write_json(paper_path, record)
         if "test" not in result:  # run.py caught a Ctrl-C and saved the checkpoint
             raise KeyboardInterrupt

@@ -7,8 +7,8 @@ import shutil
 import numpy as np
 import pytest
 
-from soldier_deap import stats, tables
-from soldier_deap.tables import TECHNIQUES
+from soldier_deap.reproduce import stats, techniques
+from soldier_deap.reproduce.techniques import TECHNIQUES
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 NAMES = ["plain-points", "stack", "cgp-rooms"]
@@ -78,7 +78,7 @@ def test_every_run_is_made_once_and_tested_on_every_map(pipeline):
             for file in ("checkpoint.json", "log.jsonl", "best.txt", "test.json", "progress.png"):
                 assert (folder / file).exists(), (folder, file)
             record = json.loads((folder / "paper.json").read_text())
-            assert record["seed"] == tables.run_seed(0, name, run)
+            assert record["seed"] == techniques.run_seed(0, name, run)
             assert record["sessions"][0]["machine"]["cpu_count"] == os.cpu_count()
             seeds.add(record["seed"])
             assert json.loads((folder / "test.json").read_text())["test"]["n"] == 1000
@@ -105,7 +105,7 @@ def test_the_report_has_a_row_per_technique_and_the_statistics_of_the_runs(pipel
     for name in NAMES:
         test = read_tests(tmp_path, name)
         assert rows[name][1] == "2"
-        for rate in tables.RATES:
+        for rate in techniques.RATES:
             expected = spread([t[rate]["rate"] for t in test])
             assert rows[name][header.index(f"{rate.capitalize()}: ours")] == expected
     header, best = section(text, "Best run")
@@ -176,7 +176,7 @@ def test_each_technique_parses_as_its_experiment_script():
         assert getattr(args, "context", None) == technique.context
         if technique.context:
             assert args.evolve_contexts == technique.evolve_contexts
-    seeds = {tables.run_seed(b, n, r) for b in (0, 1) for n in TECHNIQUES for r in (1, 99)}
+    seeds = {techniques.run_seed(b, n, r) for b in (0, 1) for n in TECHNIQUES for r in (1, 99)}
     assert len(seeds) == 2 * len(TECHNIQUES) * 2
 
 

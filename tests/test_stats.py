@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from soldier_deap.stats import (
+from soldier_deap.reproduce.stats import (
     a12_magnitude,
     holm,
     mann_whitney_u,

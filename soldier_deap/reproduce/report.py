@@ -2,15 +2,15 @@
 
 :func:`write_report` is what ``experiments/paper_tables.py`` calls after its
 runs (and alone with ``--report-only``); the data and figures come from
-:mod:`soldier_deap.tables`.
+:mod:`soldier_deap.reproduce.techniques`.
 """
 
 import os
 
 import numpy as np
 
-from soldier_deap import stats, tables
-from soldier_deap.tables import RATES, REFERENCE, TECHNIQUES, percent, spread
+from soldier_deap.reproduce import stats, techniques
+from soldier_deap.reproduce.techniques import RATES, REFERENCE, TECHNIQUES, percent, spread
 
 
 def write_report(out, docs, names, maps, command=""):
@@ -26,16 +26,16 @@ def write_report(out, docs, names, maps, command=""):
     Returns:
         The path of the markdown file.
     """
-    finished, unfinished = tables.load_runs(out, names)
+    finished, unfinished = techniques.load_runs(out, names)
     os.makedirs(docs, exist_ok=True)
     path = os.path.join(docs, "results.md")
-    text = markdown(finished, unfinished, tables.compare(finished), maps, out, command)
+    text = markdown(finished, unfinished, techniques.compare(finished), maps, out, command)
     tmp = f"{path}.tmp{os.getpid()}"
     with open(tmp, "w", encoding="utf-8") as handle:
         handle.write(text)
     os.replace(tmp, path)
-    tables.plot_success(finished, os.path.join(docs, "results_success.png"))
-    tables.plot_curves(finished, os.path.join(docs, "results_curves.png"))
+    techniques.plot_success(finished, os.path.join(docs, "results_success.png"))
+    techniques.plot_curves(finished, os.path.join(docs, "results_curves.png"))
     return path
 
 
@@ -81,7 +81,7 @@ def _best_table(finished):
         if not records:
             rows.append([f"`{name}`", "--", "--", *["--"] * len(RATES), "--"])
             continue
-        best = tables.best_run(records)
+        best = techniques.best_run(records)
         test = best["test"]["test"]
         seed = best["paper"].get("seed", "?")
         rows.append([f"`{name}`", best["run"], seed, *[_interval(test[r]) for r in RATES],
@@ -93,7 +93,7 @@ def _best_table(finished):
 def _stats_table(finished, comparisons):
     rows = []
     for c in comparisons:
-        median = percent(float(np.median(tables.success_rates(finished[c["name"]]))))
+        median = percent(float(np.median(techniques.success_rates(finished[c["name"]]))))
         kind = "exact" if c["exact"] else "normal"
         min_p = "--" if c["min_p"] is None else f"{c['min_p']:.3g}"
         rows.append([f"`{c['name']}`", c["n"], c["m"], median, f"{c['u']:g}",
@@ -109,7 +109,7 @@ def _general_table(finished, maps):
     for name, records in finished.items():
         row = [f"`{name}`"]
         for map_name in maps:
-            results = [tables.map_result(r, map_name) for r in records]
+            results = [techniques.map_result(r, map_name) for r in records]
             rates = [x["success"]["rate"] for x in results if isinstance(x, dict)]
             reasons = sorted({x for x in results if isinstance(x, str)})
             cell = [spread(rates)] if rates else []
@@ -150,7 +150,7 @@ def _budget(finished):
     commands = distinct(s.get("command") for s in sessions if s.get("command"))
     return [
         f"- Budget of each run: {budgets}.",
-        f"- Seeds: {tables.SEED_RULE} (each run's seed is in the best-run table).",
+        f"- Seeds: {techniques.SEED_RULE} (each run's seed is in the best-run table).",
         f"- Every champion is tested with test seed {test_seeds} on battle indices from 2**40"
         " (never training battles): on the training map by the run itself (`test.json`),"
         " on the other maps afterwards; so all champions meet the same battles.",
@@ -175,7 +175,7 @@ def _budget_text(budget):
 
 
 def markdown(finished, unfinished, comparisons, maps, out, command=""):
-    """Return the text of ``results.md`` from loaded runs (:func:`tables.load_runs`)."""
+    """Return the text of ``results.md`` from loaded runs (:func:`techniques.load_runs`)."""
     battles = sorted({r["test"]["test"]["n"] for rs in finished.values() for r in rs})
     runs = sorted({len(rs) for rs in finished.values()})
     labels = [(name, TECHNIQUES[name]) for name in finished]
@@ -183,7 +183,7 @@ def markdown(finished, unfinished, comparisons, maps, out, command=""):
     lines = [
         "# Results: the paper's tables, reproduced",
         "",
-        f"*Written by `experiments/paper_tables.py` on {tables.now()} from the run folders in"
+        f"*Written by `experiments/paper_tables.py` on {techniques.now()} from the run folders in"
         f" `{out}`. Do not edit by hand: `--report-only` writes it again.*",
         "",
         f"Each technique was evolved {' or '.join(map(str, runs)) or 'no'} times, each run with"

@@ -6,8 +6,8 @@ several times into ``OUT/TECHNIQUE/run-R/`` (the files of
 made, and ``generalization.json``, its champion's tests on the other maps).
 :func:`load_runs` reads those folders, and only them; :func:`compare` and
 the plots work from what it returns, and
-:func:`soldier_deap.results_page.write_report` writes the markdown report
-with the figures. The statistics are in :mod:`soldier_deap.stats`.
+:func:`soldier_deap.reproduce.report.write_report` writes the markdown report
+with the figures. The statistics are in :mod:`soldier_deap.reproduce.stats`.
 """
 
 import glob
@@ -19,7 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from soldier_deap import stats
+from soldier_deap.reproduce import stats
 
 RATES = ("perfect", "success", "found", "killed")
 REFERENCE = "stack"
