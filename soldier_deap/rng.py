@@ -71,4 +71,9 @@ class BattleStream:
 
 TEST_FIRST_BATTLE = 1 << 40
 """First battle index of the test program. Evolution draws its battles from
-indices below this, so a behaviour is never tested on a battle it trained on."""
+indices below :data:`VALIDATION_FIRST_BATTLE`, so a behaviour is never tested
+on a battle it trained on."""
+
+VALIDATION_FIRST_BATTLE = 1 << 39
+"""First battle index of the validation battles on which a run picks its
+champion among its hall of fame: neither training nor test battles."""

@@ -92,14 +92,15 @@ def _behaviours(individuals, spec, arena, rules):
     return trees, [context.selector(ind, arena, rules) for ind in individuals]
 
 
-def tallies_of(individuals, spec, generation):
+def tallies_of(individuals, spec, generation, first_battle=None):
     """Play ``spec.battles`` battles of each individual of generation ``generation``.
 
     ``individuals`` are program trees, or lists of genes when ``spec.context``
-    is set. Returns a list of :class:`soldier_deap.scores.Tally`, one each, in order.
+    is set; ``first_battle`` overrides the generation's first battle index.
+    Returns a list of :class:`soldier_deap.scores.Tally`, one each, in order.
     """
     rules, pset, arena = _context(spec)
-    first = spec.first_battle(generation)
+    first = spec.first_battle(generation) if first_battle is None else first_battle
     trees, selectors = _behaviours(individuals, spec, arena, rules)
     if spec.engine == "reference":
         from soldier_deap.engine.reference import play_reference
@@ -128,6 +129,30 @@ def tallies_of(individuals, spec, generation):
         first_battle=first,
     )
     return [scores.Tally.from_outcomes(o, rules) for o in outcomes]
+
+
+def choose_champion(candidates, spec, battles):
+    """Return ``(index, tallies)``: the candidate best on ``battles`` validation battles.
+
+    The hall of fame holds the best fitnesses ever seen, each measured on its own
+    generation's few battles, so its top is partly luck; the champion is the one
+    with the best fitness (the run's fitness function) on battle indices from
+    :data:`soldier_deap.rng.VALIDATION_FIRST_BATTLE`, which are neither training
+    nor test battles. Ties go to the candidate listed first.
+    """
+    from dataclasses import replace
+
+    from soldier_deap.rng import VALIDATION_FIRST_BATTLE
+
+    if battles < 1 or not candidates:
+        raise ValueError(f"need candidates and battles >= 1, got {len(candidates)}, {battles}")
+    tallies = tallies_of(
+        candidates, replace(spec, battles=battles), 0, first_battle=VALIDATION_FIRST_BATTLE
+    )
+    values = scores.get_fitness(spec.fitness).values
+    fitness = [values(t) for t in tallies]
+    best = max(range(len(candidates)), key=lambda i: (fitness[i], -i))
+    return best, tallies
 
 
 def to_task_item(individual):

@@ -26,6 +26,7 @@ from soldier_deap.evolution.checkpoint import (
     logbook_entries,
     save_checkpoint,
 )
+from soldier_deap.evolution.evaluate import choose_champion
 from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
 from soldier_deap.programs.files import format_genes, save_behaviour
 from soldier_deap.rules import DEFAULT_RULES
@@ -50,6 +51,12 @@ def add_run_arguments(parser, set_name="stack", fitness=scores.DEFAULT_FITNESS):
     parser.add_argument("--checkpoint-every", type=positive_int, default=1, metavar="K")
     parser.add_argument("--resume", default=None, metavar="FILE", help="continue a checkpoint")
     parser.add_argument("--workers", type=positive_int, default=1, help="processes without SCOOP")
+    parser.add_argument(
+        "--validation-battles",
+        type=non_negative_int,
+        default=5000,
+        help="pick the champion among the hall of fame on N battles (0: its top)",
+    )
     parser.add_argument("--test-battles", type=non_negative_int, default=400_000)
     parser.add_argument(
         "--test-seed",
@@ -210,8 +217,21 @@ def finish(state, toolbox, arena, args, folder, out, interrupted=False):
     if not len(state.hall_of_fame):
         return result
     best = state.hall_of_fame[0]
-    best_path = os.path.join(folder, "best.txt")
     comments = [f"best of {state.generation} generations, seed {args.seed}, map {args.map}"]
+    if args.validation_battles:
+        candidates = list(state.hall_of_fame)
+        index, tallies = choose_champion(candidates, toolbox.spec, args.validation_battles)
+        best = candidates[index]
+        result["validation"] = {
+            "battles": args.validation_battles,
+            "chosen": index,
+            "success": [t.wins / t.n for t in tallies],
+        }
+        comments.append(
+            f"champion: hall-of-fame member {index + 1} of {len(candidates)}, best on"
+            f" {args.validation_battles} validation battles"
+        )
+    best_path = os.path.join(folder, "best.txt")
     behaviour, selector, text = [best], None, None
     if isinstance(toolbox.config, CGPConfig):
         spec = toolbox.context

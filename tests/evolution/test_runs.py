@@ -206,3 +206,15 @@ def test_ctrl_c_keeps_the_last_checkpoint_and_the_run_resumes(tmp_path):
     )
     assert resumed.returncode == 0, resumed.stderr
     assert read_checkpoint(checkpoint)["generation"] == stopped["generation"] + 2
+
+
+def test_the_champion_is_the_best_candidate_on_validation_battles():
+    from soldier_deap.evolution.evaluate import choose_champion
+    from soldier_deap.programs.files import load_behaviour
+
+    toolbox = make_toolbox(GPConfig(battles=10), get_arena(), seed=2)
+    idle, scout = (toolbox.individual_from(load_behaviour(n).tree) for n in ("idle", "scout"))
+    index, tallies = choose_champion([idle, scout, idle], toolbox.spec, 400)
+    assert index == 1 and tallies[1].wins > tallies[0].wins == 0
+    assert choose_champion([idle, idle], toolbox.spec, 50)[0] == 0  # ties: the first
+    assert tallies[0].n == 400
