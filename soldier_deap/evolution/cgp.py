@@ -17,6 +17,7 @@ Between generations, :func:`cgp_extra_step` adds what the paper adds:
   population (the paper's alternation).
 """
 
+import copy
 import random
 from dataclasses import dataclass, field
 
@@ -50,6 +51,10 @@ class CGPConfig:
     context_chance: float = 0.1
     step: float = 0.1
     max_genes: int = 8
+    # "random": every gene of a new individual grows its own tree; "same": one
+    # random tree copied into every gene, which then specialize (a plain GP
+    # program's start, so kills come as early as in GP).
+    gene_start: str = "random"
     specialize_every: int = 25
     # The paper: contexts held fixed for about 100 generations of the competition,
     # which gives up after 200 generations without progress.
@@ -71,6 +76,10 @@ class CGPConfig:
         for name in ("nearest_share", "several", "context_chance"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"CGPConfig.{name} must be in [0, 1], got {getattr(self, name)}")
+        if self.gene_start not in ("random", "same"):
+            raise ValueError(
+                f"CGPConfig.gene_start must be random or same, got {self.gene_start!r}"
+            )
         for name in ("specialize_every", "refine_every", "refine_best", "refine_generations"):
             if getattr(self, name) < 0:
                 raise ValueError(f"CGPConfig.{name} must be >= 0, got {getattr(self, name)}")
@@ -119,8 +128,8 @@ def make_cgp_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
         config.set_name, config.fitness, arena, rules, seed, config.gp.battles, context=spec
     )
     toolbox.register(
-        "genes", cgp_operators.genesFromRandom, count, pset, spec,
-        config.gp.init_min, config.gp.init_max, arena, rules,
+        "genes", _new_genes, count, pset, spec, config.gp.init_min, config.gp.init_max,
+        arena, rules, config.gene_start == "same",
     )  # fmt: skip
     toolbox.register("individual", tools.initIterate, individual, toolbox.genes)
     toolbox.register("population", tools.initRepeat, list, toolbox.individual)
@@ -139,6 +148,14 @@ def make_cgp_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     )  # fmt: skip
     toolbox.register("map", map)
     return toolbox
+
+
+def _new_genes(count, pset, spec, init_min, init_max, arena, rules, same):
+    genes = cgp_operators.genesFromRandom(count, pset, spec, init_min, init_max, arena, rules)
+    if same:
+        for gene in genes[1:]:
+            gene.tree = copy.deepcopy(genes[0].tree)
+    return genes
 
 
 def _fitness_of(gene_lists, toolbox, generation):

@@ -80,13 +80,19 @@ def _budget(text):
     return fixed, patience, most
 
 
-def add_cgp_arguments(parser, context="rooms", evolve_contexts=False):
+def add_cgp_arguments(parser, context="rooms", evolve_contexts=False, gene_start="random"):
     """Add the options of a contextual GP run to an ``argparse`` parser."""
     parser.add_argument(
         "--context", default=context, choices=("rooms", "stages", "nearest xy", "nearest generic")
     )
     parser.add_argument("--genes", type=positive_int, default=2, help="first genes (nearest)")
     parser.add_argument("--max-genes", type=positive_int, default=8)
+    parser.add_argument(
+        "--gene-start",
+        choices=("random", "same"),
+        default=gene_start,
+        help="new individuals: a random tree per gene, or one tree copied into every gene",
+    )
     parser.add_argument(
         "--evolve-contexts", action=argparse.BooleanOptionalAction, default=evolve_contexts
     )
@@ -111,6 +117,7 @@ def _config(args):
         context=args.context,
         genes=args.genes,
         max_genes=args.max_genes,
+        gene_start=args.gene_start,
         evolve_contexts=args.evolve_contexts,
         specialize_every=args.specialize_every,
         specialize_options=tuple(
@@ -127,7 +134,11 @@ def _config(args):
 def _meta(args, config):
     extra = {}
     if isinstance(config, CGPConfig):
-        extra = {"context": config.context, "evolve_contexts": config.evolve_contexts}
+        extra = {
+            "context": config.context,
+            "evolve_contexts": config.evolve_contexts,
+            "gene_start": config.gene_start,
+        }
     return {
         **extra,
         "set": config.set_name,
@@ -167,7 +178,10 @@ def run(args, out=sys.stdout):
     meta = _meta(args, config)
     if args.resume:
         state, old_meta = load_checkpoint(args.resume, toolbox)
-        differ = {k: (old_meta.get(k), v) for k, v in meta.items() if old_meta.get(k) != v}
+        # settings a checkpoint predates (absent from it) were then at their defaults
+        differ = {
+            k: (old_meta[k], v) for k, v in meta.items() if k in old_meta and old_meta[k] != v
+        }
         if differ:
             raise CheckpointError(f"{args.resume}: checkpoint is of another run: {differ}")
     else:
@@ -273,6 +287,7 @@ def main(
     description=None,
     context=None,
     evolve_contexts=False,
+    gene_start="random",
 ):
     """Parse the command line and run; returns an exit status.
 
@@ -282,7 +297,7 @@ def main(
     parser = argparse.ArgumentParser(description=description or "Evolve a soldier behaviour.")
     add_run_arguments(parser, set_name, fitness)
     if context is not None:
-        add_cgp_arguments(parser, context, evolve_contexts)
+        add_cgp_arguments(parser, context, evolve_contexts, gene_start)
     args = parser.parse_args(argv)
     try:
         run(args)

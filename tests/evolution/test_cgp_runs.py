@@ -121,3 +121,13 @@ def test_a_cgp_run_under_scoop_matches_the_plain_run(tmp_path):
     b = read_checkpoint(tmp_path / "b" / "checkpoint.json")
     assert a["hall_of_fame"] == b["hall_of_fame"]
     assert os.path.exists(os.path.join(ROOT, "experiments", "cgp_auto_xy.py"))
+
+
+def test_gene_start_same_copies_one_tree_into_every_gene():
+    toolbox = toolbox_for("rooms", gene_start="same")
+    random.seed(5)
+    for ind in toolbox.population(n=4):
+        assert len({str(g.tree) for g in ind}) == 1
+        assert len({id(g.tree) for g in ind}) == len(ind)  # copies, not one shared tree
+    different = toolbox_for("rooms").population(n=4)
+    assert any(len({str(g.tree) for g in ind}) > 1 for ind in different)
