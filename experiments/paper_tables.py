@@ -33,6 +33,7 @@ import time
 from soldier_deap import scores
 from soldier_deap.arena import DEFAULT_MAP, get_arena, shipped_maps
 from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes
+from soldier_deap.atomic import write_json
 from soldier_deap.cli import DEFAULT_TEST_BATTLES, test_behaviour
 from soldier_deap.evolution import parallel
 from soldier_deap.evolution.checkpoint import CheckpointError, read_checkpoint
@@ -40,7 +41,7 @@ from soldier_deap.evolution.run import add_cgp_arguments, add_run_arguments, run
 from soldier_deap.programs.files import BehaviourFileError, load_behaviour
 from soldier_deap.reproduce import techniques
 from soldier_deap.reproduce.report import write_report
-from soldier_deap.reproduce.techniques import TECHNIQUES, read_json, write_json
+from soldier_deap.reproduce.techniques import TECHNIQUES, read_json
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DEFAULT_MINUTES = 4.5

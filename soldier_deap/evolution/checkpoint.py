@@ -14,6 +14,7 @@ import os
 from deap import tools
 
 from soldier_deap import scores
+from soldier_deap.atomic import write_text
 from soldier_deap.evolution.algorithms import RunState, logbook_entries, new_logbook
 from soldier_deap.genes import Gene
 from soldier_deap.programs.parse import ProgramSyntaxError, parse_program
@@ -79,14 +80,7 @@ def state_to_json(state, meta):
 
 def save_checkpoint(path, state, meta):
     """Write ``state`` to ``path`` atomically (temporary file, fsync, rename)."""
-    path = os.fspath(path)
-    data = json.dumps(state_to_json(state, meta))
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as handle:
-        handle.write(data)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    write_text(path, json.dumps(state_to_json(state, meta)), fsync=True)
 
 
 def read_checkpoint(path):

@@ -17,6 +17,7 @@ import time
 from soldier_deap import scores
 from soldier_deap.arena import DEFAULT_MAP, get_arena
 from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes
+from soldier_deap.atomic import write_json
 from soldier_deap.evolution import parallel
 from soldier_deap.evolution.algorithms import describe, eaSoldier, new_state
 from soldier_deap.evolution.cgp import CGPConfig, cgp_extra_step, make_cgp_toolbox
@@ -266,18 +267,11 @@ def finish(state, toolbox, arena, args, folder, out, interrupted=False):
         result["test"] = scores.summary(t)
         result["test_seconds"] = time.monotonic() - started
         print(scores.format_rates(t), file=out)
-    _write_json(os.path.join(folder, "test.json"), result)
+    write_json(os.path.join(folder, "test.json"), result)
     from soldier_deap.review.plots import plot_run
 
     plot_run(logbook_entries(state.logbook), os.path.join(folder, "progress.png"))
     return result
-
-
-def _write_json(path, data):
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as handle:
-        json.dump(data, handle, indent=2)
-    os.replace(tmp, path)
 
 
 def main(

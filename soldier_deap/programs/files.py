@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from importlib import resources
 
 from soldier_deap import contexts
+from soldier_deap.atomic import write_text
 from soldier_deap.genes import ContextSpec, Gene
 from soldier_deap.programs import sets
 from soldier_deap.programs.parse import ProgramSyntaxError, parse_program
@@ -262,11 +263,7 @@ def save_behaviour(path, tree, set_name, comments=(), text=None):
 
     ``text`` (e.g. from :func:`format_genes`) replaces the single-program text.
     """
-    path = os.fspath(path)
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as handle:
-        handle.write(text if text is not None else format_behaviour(tree, set_name, comments))
-    os.replace(tmp, path)
+    write_text(path, text if text is not None else format_behaviour(tree, set_name, comments))
 
 
 def example_names():

@@ -9,6 +9,7 @@ import os
 
 import numpy as np
 
+from soldier_deap.atomic import write_text
 from soldier_deap.reproduce import stats, techniques
 from soldier_deap.reproduce.techniques import RATES, REFERENCE, TECHNIQUES, percent, spread
 
@@ -30,10 +31,7 @@ def write_report(out, docs, names, maps, command=""):
     os.makedirs(docs, exist_ok=True)
     path = os.path.join(docs, "results.md")
     text = markdown(finished, unfinished, techniques.compare(finished), maps, out, command)
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as handle:
-        handle.write(text)
-    os.replace(tmp, path)
+    write_text(path, text)
     techniques.plot_success(finished, os.path.join(docs, "results_success.png"))
     techniques.plot_curves(finished, os.path.join(docs, "results_curves.png"))
     return path

@@ -19,6 +19,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from soldier_deap.atomic import save_figure
 from soldier_deap.reproduce import stats
 
 RATES = ("perfect", "success", "found", "killed")
@@ -94,14 +95,6 @@ def read_json(path):
             return json.load(handle)
     except (OSError, ValueError):
         return None
-
-
-def write_json(path, data):
-    """Write ``data`` as JSON to ``path`` atomically (a temporary file, then a rename)."""
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as handle:
-        json.dump(data, handle, indent=2)
-    os.replace(tmp, path)
 
 
 def read_log(folder):
@@ -252,10 +245,8 @@ def plot_curves(finished, path):
 
 
 def _save(fig, path, plt):
-    tmp = f"{path}.tmp{os.getpid()}.png"
-    fig.savefig(tmp, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
-    os.replace(tmp, path)
 
 
 def now():

@@ -18,6 +18,7 @@ from deap import gp
 
 from soldier_deap import rng
 from soldier_deap.arena import get_arena, parse_map
+from soldier_deap.atomic import write_text
 from soldier_deap.engine.reference import Battle, compile_program
 from soldier_deap.programs.files import (
     Behaviour,
@@ -155,12 +156,7 @@ def _arena(header):
 
 def write_log(path, events):
     """Write ``events`` (a list of JSON-ready dicts) to ``path`` as JSON Lines, atomically."""
-    path = os.fspath(path)
-    tmp = f"{path}.tmp{os.getpid()}"
-    with open(tmp, "w", encoding="utf-8") as handle:
-        for event in events:
-            handle.write(json.dumps(event) + "\n")
-    os.replace(tmp, path)
+    write_text(path, "".join(json.dumps(event) + "\n" for event in events))
 
 
 def read_log(path):

@@ -8,6 +8,8 @@ import os
 
 import numpy as np
 
+from soldier_deap.atomic import save_figure
+
 
 def _pyplot():
     import matplotlib
@@ -19,9 +21,7 @@ def _pyplot():
 
 
 def _save(fig, path):
-    tmp = f"{path}.tmp{os.getpid()}.png"
-    fig.savefig(tmp, dpi=100)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=100)
 
 
 def plot_run(entries, path, title=None):

@@ -17,6 +17,7 @@ import numpy as np
 
 from soldier_deap import codes, rng
 from soldier_deap.arena import get_arena, parse_map
+from soldier_deap.atomic import save_figure
 
 SIGHT_RADIUS = 6.0
 HALF_CONE = 67.5
@@ -291,7 +292,5 @@ def save_strip(path, events, steps, arena=None, columns=4):
         row, col = divmod(i, columns)
         rect = (col / columns, 1 - (row + 1) / rows, 1 / columns, 1 / rows)
         _Panel(fig, rect, arena, events, label).show(k)
-    tmp = f"{os.fspath(path)}.tmp{os.getpid()}.png"
-    fig.savefig(tmp, dpi=dpi, format="png")
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=dpi, format="png")
     return int(width * columns * dpi), int(height * rows * dpi)
