@@ -18,9 +18,11 @@ import importlib
 import numpy as np
 
 from soldier_deap import codes
+from soldier_deap.arena import Arena, get_arena
 from soldier_deap.engine.closures import ActionTaken
 from soldier_deap.engine.reference import Battle
 from soldier_deap.records import Outcomes
+from soldier_deap.rules import DEFAULT_RULES
 from soldier_deap.scores import POINT_UNITS, battle_point_units
 
 
@@ -259,3 +261,16 @@ class Schedule:
         index = self.next if battle is None else int(battle)
         self.next = index + 1
         return self.seed, index
+
+
+def configure(env, map_or_name, rules, render_mode, reward):
+    """Check and set the settings both environments share (``arena``, ``rules``, ...)."""
+    modes = env.metadata["render_modes"]
+    if render_mode is not None and render_mode not in modes:
+        raise ValueError(f"render_mode must be one of {modes}")
+    if reward not in REWARDS:
+        raise ValueError(f"reward must be one of {REWARDS}, got {reward!r}")
+    env.arena = map_or_name if isinstance(map_or_name, Arena) else get_arena(map_or_name)
+    env.rules = DEFAULT_RULES if rules is None else rules
+    env.render_mode = render_mode
+    env.reward = reward

@@ -8,10 +8,8 @@ soldier's program slot (``docs/environments.md``).
 """
 
 from soldier_deap import codes
-from soldier_deap.arena import Arena, get_arena
 from soldier_deap.engine.reference import Battle
 from soldier_deap.envs import core, render
-from soldier_deap.rules import DEFAULT_RULES
 
 gym = core.require("gymnasium")
 
@@ -48,14 +46,7 @@ class SoldierEnv(gym.Env):
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
 
     def __init__(self, map="paper", rules=None, render_mode=None, reward="points"):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}")
-        if reward not in core.REWARDS:
-            raise ValueError(f"reward must be one of {core.REWARDS}, got {reward!r}")
-        self.arena = map if isinstance(map, Arena) else get_arena(map)
-        self.rules = DEFAULT_RULES if rules is None else rules
-        self.render_mode = render_mode
-        self.reward = reward
+        core.configure(self, map, rules, render_mode, reward)
         self.action_space = core.action_space()
         self.observation_space = core.observation_space(self.rules)
         self.battle = None

@@ -14,10 +14,8 @@ import functools
 import numpy as np
 
 from soldier_deap import codes
-from soldier_deap.arena import Arena, get_arena
 from soldier_deap.engine.reference import Battle, GoodSoldier
 from soldier_deap.envs import core, render
-from soldier_deap.rules import DEFAULT_RULES
 
 ParallelEnv = core.require("pettingzoo").ParallelEnv
 
@@ -46,14 +44,7 @@ class SoldierParallelEnv(ParallelEnv):
     }
 
     def __init__(self, map="paper", rules=None, render_mode=None, reward="points"):
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']}")
-        if reward not in core.REWARDS:
-            raise ValueError(f"reward must be one of {core.REWARDS}, got {reward!r}")
-        self.arena = map if isinstance(map, Arena) else get_arena(map)
-        self.rules = DEFAULT_RULES if rules is None else rules
-        self.render_mode = render_mode
-        self.reward = reward
+        core.configure(self, map, rules, render_mode, reward)
         self.possible_agents = ["good", "bad"]
         self.agents = []
         self.battle = None
