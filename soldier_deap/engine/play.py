@@ -166,6 +166,17 @@ def _chunks(first, battles, chunk):
         yield start, min(chunk, first + battles - start)
 
 
+def _played_chunks(packed, arena, rules, seed, battles, first, chunk, progress, hit_counts=False):
+    # Both play and tally walk the battles in chunks: one chunk's arrays at a time.
+    battles = _check_count("battles", battles, 0)
+    first = _check_count("first_battle", first, 0)
+    for start, size in _chunks(first, battles, chunk):
+        out, counts = run_pack(packed, arena, rules, seed, start, size, hit_counts=hit_counts)
+        yield _outcomes(out, start, size), counts
+        if progress is not None:
+            progress(size)
+
+
 def play(
     behaviour,
     arena,
@@ -205,17 +216,14 @@ def play(
         ``counts`` is ``int64 [len(tree)]`` in tree order for a single tree, or a
         list of such arrays, one per gene.
     """
-    battles = _check_count("battles", battles, 0)
-    first_battle = _check_count("first_battle", first_battle, 0)
     packed = prepare([behaviour], arena, rules, pset=pset, selectors=[selector])
     parts, rows = [], np.zeros(len(packed.code), np.int64)
-    for start, size in _chunks(first_battle, battles, chunk):
-        out, counts = run_pack(packed, arena, rules, seed, start, size, hit_counts=hit_counts)
-        parts.append(_outcomes(out, start, size))
+    chunks = _played_chunks(packed, arena, rules, seed, battles, first_battle, chunk, progress,
+                            hit_counts)  # fmt: skip
+    for outcomes, counts in chunks:
+        parts.append(outcomes)
         if hit_counts:
             rows += counts
-        if progress is not None:
-            progress(size)
     outcomes = Outcomes.concatenate(parts)
     if not hit_counts:
         return outcomes
@@ -242,16 +250,11 @@ def tally(
     Per-battle arrays live one chunk at a time, so memory stays flat however
     many battles are played; the tally equals ``Tally.from_outcomes(play(...))``.
     """
-    battles = _check_count("battles", battles, 0)
-    first_battle = _check_count("first_battle", first_battle, 0)
     packed = prepare([behaviour], arena, rules, pset=pset, selectors=[selector])
     total = Tally.empty()
-    for start, size in _chunks(first_battle, battles, chunk):
-        out, _ = run_pack(packed, arena, rules, seed, start, size)
-        total = total + Tally.from_outcomes(_outcomes(out, start, size), rules)
-        del out
-        if progress is not None:
-            progress(size)
+    for outcomes, _ in _played_chunks(packed, arena, rules, seed, battles, first_battle, chunk,
+                                      progress):  # fmt: skip
+        total = total + Tally.from_outcomes(outcomes, rules)
     return total
 
 
