@@ -17,7 +17,6 @@ if __name__ == "__main__":
         description=__doc__,
         context="rooms",
         evolve_contexts=False,
-        gene_start="same",  # every room starts from the same behaviour, then specializes
     )
     if status:  # a plain exit: SCOOP reports SystemExit(0) as an error
         sys.exit(status)

@@ -55,6 +55,13 @@ class CGPConfig:
     # random tree copied into every gene, which then specialize (a plain GP
     # program's start, so kills come as early as in GP).
     gene_start: str = "random"
+    # The warm start: this share of the run's budget (minutes, or generations)
+    # is spent with every individual's genes tied to one tree, which is plain GP
+    # on the same set; then the genes untie and specialize. Contextual variation
+    # from random genes changes one context's behaviour at a time, which 120
+    # noisy battles rarely see, so without it 30 minutes on 2 cores teach the
+    # room and xy runs to find the enemy but hardly ever to win (docs/cgp.md).
+    warm_share: float = 0.5
     specialize_every: int = 25
     # The paper: contexts held fixed for about 100 generations of the competition,
     # which gives up after 200 generations without progress.
@@ -73,7 +80,7 @@ class CGPConfig:
         spec = ContextSpec.from_text(self.context)
         if spec.has_points and self.genes < 1:
             raise ValueError(f"CGPConfig.genes must be >= 1, got {self.genes}")
-        for name in ("nearest_share", "several", "context_chance"):
+        for name in ("nearest_share", "several", "context_chance", "warm_share"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ValueError(f"CGPConfig.{name} must be in [0, 1], got {getattr(self, name)}")
         if self.gene_start not in ("random", "same"):
@@ -129,7 +136,7 @@ def make_cgp_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     )
     toolbox.register(
         "genes", _new_genes, count, pset, spec, config.gp.init_min, config.gp.init_max,
-        arena, rules, config.gene_start == "same",
+        arena, rules, config.gene_start == "same" or config.warm_share > 0,
     )  # fmt: skip
     toolbox.register("individual", tools.initIterate, individual, toolbox.genes)
     toolbox.register("population", tools.initRepeat, list, toolbox.individual)
@@ -137,6 +144,7 @@ def make_cgp_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     toolbox.register("evaluate", Evaluator(toolbox.spec))
     toolbox.register("select", tools.selTournament, tournsize=config.gp.tournament)
     toolbox.register("mutate_tree", gp_toolbox.mutate)
+    toolbox.register("mate_tree", gp_toolbox.mate)
     toolbox.register(
         "mate", cgp_operators.cxContextual, pset=pset, spec=spec,
         evolve_contexts=config.evolve_contexts, nearest_share=config.nearest_share, rules=rules,
@@ -148,6 +156,19 @@ def make_cgp_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     )  # fmt: skip
     toolbox.register("map", map)
     return toolbox
+
+
+def tied_toolbox(toolbox):
+    """Return a copy of a contextual ``toolbox`` for the warm start (genes tied to one tree).
+
+    Its ``mate`` and ``mutate`` are :func:`.cgp_operators.cxTied` and
+    :func:`.cgp_operators.mutTied` on the GP toolbox's tree operators; all else
+    (evaluation, selection, the ``map``) is shared with ``toolbox``.
+    """
+    tied = copy.copy(toolbox)
+    tied.register("mate", cgp_operators.cxTied, mate_tree=toolbox.mate_tree)
+    tied.register("mutate", cgp_operators.mutTied, mutate_tree=toolbox.mutate_tree)
+    return tied
 
 
 def _new_genes(count, pset, spec, init_min, init_max, arena, rules, same):

@@ -163,6 +163,47 @@ def mutGenes(  # noqa: N802
     return (ind,)
 
 
+def cxTied(ind1, ind2, mate_tree):  # noqa: N802
+    """Crossover of the warm start, where every gene of an individual holds one tree.
+
+    The first genes' trees are crossed by ``mate_tree`` (e.g. a GP toolbox's
+    ``mate``, which keeps the size limits) and each child's tree is copied into
+    every gene of its individual, so the individuals stay tied: they behave as
+    one program whatever the context, and the warm start is plain GP.
+
+    Args:
+        ind1: A contextual individual whose genes all hold the same tree.
+        ind2: Another one.
+        mate_tree: ``mate_tree(tree1, tree2) -> (tree1, tree2)``.
+
+    Returns:
+        ``(ind1, ind2)``, both changed in place (points untouched).
+    """
+    a, b = mate_tree(copy.deepcopy(ind1[0].tree), copy.deepcopy(ind2[0].tree))
+    for ind, tree in ((ind1, a), (ind2, b)):
+        for gene in ind:
+            gene.tree = copy.deepcopy(tree)
+        _record(ind, op="cx-tied")
+    return ind1, ind2
+
+
+def mutTied(ind, mutate_tree):  # noqa: N802
+    """Mutation of the warm start: mutate the first gene's tree, copy it into every gene.
+
+    Args:
+        ind: A contextual individual whose genes all hold the same tree.
+        mutate_tree: ``mutate_tree(tree) -> (tree,)``, e.g. a GP toolbox's ``mutate``.
+
+    Returns:
+        ``(ind,)``, changed in place (points untouched).
+    """
+    (tree,) = mutate_tree(copy.deepcopy(ind[0].tree))
+    for gene in ind:
+        gene.tree = copy.deepcopy(tree)
+    _record(ind, op="mut-tied")
+    return (ind,)
+
+
 def random_tree(pset, min_=2, max_=6, rules=DEFAULT_RULES):
     """A random program of ``pset`` (DEAP's half-and-half, global ``random``) within the limits.
 

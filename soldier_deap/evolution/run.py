@@ -20,7 +20,7 @@ from soldier_deap.argtypes import non_negative_int, positive_int, positive_minut
 from soldier_deap.atomic import write_json
 from soldier_deap.evolution import parallel
 from soldier_deap.evolution.algorithms import describe, eaSoldier, new_state
-from soldier_deap.evolution.cgp import CGPConfig, cgp_extra_step, make_cgp_toolbox
+from soldier_deap.evolution.cgp import CGPConfig, cgp_extra_step, make_cgp_toolbox, tied_toolbox
 from soldier_deap.evolution.checkpoint import (
     CheckpointError,
     load_checkpoint,
@@ -81,6 +81,16 @@ def _budget(text):
     return fixed, patience, most
 
 
+def _share(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1), got {text!r}") from None
+    if not 0.0 <= value < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1), got {text!r}")
+    return value
+
+
 def add_cgp_arguments(parser, context="rooms", evolve_contexts=False, gene_start="random"):
     """Add the options of a contextual GP run to an ``argparse`` parser."""
     parser.add_argument(
@@ -96,6 +106,14 @@ def add_cgp_arguments(parser, context="rooms", evolve_contexts=False, gene_start
     )
     parser.add_argument(
         "--evolve-contexts", action=argparse.BooleanOptionalAction, default=evolve_contexts
+    )
+    parser.add_argument(
+        "--warm-share",
+        type=_share,
+        default=CGPConfig.warm_share,
+        metavar="S",
+        help="share of the budget spent with genes tied to one tree (plain GP) before they"
+        f" untie (default {CGPConfig.warm_share}; 0: contextual from the start)",
     )
     parser.add_argument("--specialize-every", type=non_negative_int, default=25, metavar="G")
     parser.add_argument("--refine-every", type=non_negative_int, default=25, metavar="G")
@@ -119,6 +137,7 @@ def _config(args):
         genes=args.genes,
         max_genes=args.max_genes,
         gene_start=args.gene_start,
+        warm_share=args.warm_share,
         evolve_contexts=args.evolve_contexts,
         specialize_every=args.specialize_every,
         specialize_options=tuple(
@@ -139,6 +158,7 @@ def _meta(args, config):
             "context": config.context,
             "evolve_contexts": config.evolve_contexts,
             "gene_start": config.gene_start,
+            "warm_share": config.warm_share,
         }
     return {
         **extra,
@@ -206,16 +226,29 @@ def run(args, out=sys.stdout):
 
     interrupted = False
     try:
-        eaSoldier(
-            state,
-            toolbox,
-            args.generations,
-            elites=args.elites,
-            chunks=chunks,
-            deadline=deadline,
-            on_generation=on_generation,
-            extra_step=extra_step,
-        )
+        common = dict(elites=args.elites, chunks=chunks, on_generation=on_generation)
+        if isinstance(config, CGPConfig) and warm_start(state, config, args, deadline):
+            warm, limit = state.extra["warm"], args.generations
+            warm_deadline = deadline
+            if "seconds" in warm:
+                left = warm["seconds"] - state.elapsed
+                warm_deadline = time.monotonic() + left
+                warm_deadline = min(deadline, warm_deadline) if deadline else warm_deadline
+            else:
+                limit = min(limit, warm["generations"])
+            eaSoldier(state, tied_toolbox(toolbox), limit, deadline=warm_deadline, **common)
+            # It returns early only when its own budget (or the run's) is spent.
+            run_left = deadline is None or time.monotonic() < deadline
+            if state.generation < args.generations and run_left:
+                state.extra["untied_at"] = state.generation
+                save_checkpoint(checkpoint, state, meta)
+                if not args.quiet:
+                    print(f"genes untied at generation {state.generation}", file=out, flush=True)
+        if not isinstance(config, CGPConfig) or "untied_at" in state.extra:
+            eaSoldier(
+                state, toolbox, args.generations, deadline=deadline, extra_step=extra_step,
+                **common,
+            )  # fmt: skip
     except KeyboardInterrupt:
         interrupted = True
     finally:
@@ -224,6 +257,40 @@ def run(args, out=sys.stdout):
     if interrupted:
         print(f"interrupted: the run is saved in {checkpoint}; continue with --resume", file=out)
     return finish(state, toolbox, arena, args, folder, out, interrupted)
+
+
+def warm_start(state, config, args, deadline):
+    """Whether a contextual run is (still) in its warm start; plans it on first call.
+
+    The plan, kept in ``state.extra["warm"]``, is ``{"seconds": S}``
+    (``warm_share`` of the first session's ``--minutes``, which a resumed run
+    keeps, as ``--minutes`` then counts what is left) or ``{"generations": G}``
+    (``warm_share`` of ``--generations``, the run's total in every session).
+    ``state.extra["untied_at"]`` is the generation the genes untied at.
+    """
+    if "untied_at" in state.extra:
+        return False
+    warm = state.extra.get("warm")
+    if warm is None and (config.warm_share <= 0 or state.generation > 0):
+        state.extra["untied_at"] = state.generation  # no warm start (or a run from before it)
+        return False
+    if deadline is not None and warm is None:
+        state.extra["warm"] = {"seconds": config.warm_share * 60 * args.minutes}
+    elif warm is None or "generations" in warm:
+        # --generations is the run's total, the same in every session
+        state.extra["warm"] = {"generations": round(config.warm_share * args.generations)}
+    if warm_over(state):
+        state.extra["untied_at"] = state.generation
+        return False
+    return True
+
+
+def warm_over(state):
+    """Whether the warm start planned in ``state.extra["warm"]`` is spent."""
+    warm = state.extra["warm"]
+    if "seconds" in warm:
+        return state.elapsed >= warm["seconds"]
+    return state.generation >= warm["generations"]
 
 
 def finish(state, toolbox, arena, args, folder, out, interrupted=False):

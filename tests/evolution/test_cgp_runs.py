@@ -129,5 +129,74 @@ def test_gene_start_same_copies_one_tree_into_every_gene():
     for ind in toolbox.population(n=4):
         assert len({str(g.tree) for g in ind}) == 1
         assert len({id(g.tree) for g in ind}) == len(ind)  # copies, not one shared tree
-    different = toolbox_for("rooms").population(n=4)
+    different = toolbox_for("rooms", warm_share=0.0).population(n=4)
     assert any(len({str(g.tree) for g in ind}) > 1 for ind in different)
+
+
+@pytest.mark.parametrize("context", ["rooms", "nearest xy"])
+def test_tied_variation_keeps_every_gene_on_one_tree_and_points_still(context):
+    from soldier_deap.evolution.cgp import tied_toolbox
+
+    toolbox = tied_toolbox(toolbox_for(context, evolve_contexts=True))
+    random.seed(4)
+    population = toolbox.population(n=6)
+    points = [[g.point for g in ind] for ind in population]
+    before = [str(ind[0].tree) for ind in population]
+    for _ in range(10):
+        toolbox.mate(population[0], population[1])
+        toolbox.mutate(population[2])
+        toolbox.mate(population[3], population[4])
+    for ind, old in zip(population, points, strict=True):
+        assert len({str(g.tree) for g in ind}) == 1
+        assert len({id(g.tree) for g in ind}) == len(ind)
+        assert [g.point for g in ind] == old
+    assert [str(ind[0].tree) for ind in population[:5]] != before[:5]
+
+
+class _StopAfter:
+    """A progress stream that presses Ctrl-C (once) at its n-th line."""
+
+    def __init__(self, lines):
+        self.lines = lines
+
+    def write(self, text):
+        if text.startswith("gen "):
+            self.lines -= 1
+            if self.lines == 0:
+                raise KeyboardInterrupt
+
+    def flush(self):
+        pass
+
+
+def warm_run(tmp_path, out, generations=6, resume=None, share="0.5", stop_after=None):
+    import argparse
+
+    from soldier_deap.evolution.run import add_cgp_arguments, add_run_arguments, run
+
+    argv = ["--population", "16", "--battles", "8", "--seed", "6", "--out", str(tmp_path / out)]
+    argv += ["--generations", str(generations), "--test-battles", "0"]
+    argv += ["--validation-battles", "0", "--warm-share", share, "--refine-every", "2"]
+    argv += ["--resume", str(tmp_path / resume)] if resume else []
+    parser = add_cgp_arguments(add_run_arguments(argparse.ArgumentParser()), "rooms")
+    run(parser.parse_args(argv), out=_StopAfter(stop_after or 10**9))
+    return read_checkpoint(tmp_path / out / "checkpoint.json")
+
+
+def test_the_warm_start_ties_genes_then_unties_them_and_resumes_exactly(tmp_path):
+    straight = warm_run(tmp_path, "a")
+    assert straight["extra"]["warm"] == {"generations": 3}
+    assert straight["extra"]["untied_at"] == 3
+    tied_best = [e["best"]["program"] for e in straight["logbook"][:3]]
+    for text in tied_best:  # "POINT TREE | POINT TREE ...": one tree in every room
+        assert len({part.split(" ", 1)[1] for part in text.split(" | ")}) == 1
+    rooms_apart = [len({g["program"] for g in ind["genes"]}) for ind in straight["population"]]
+    assert max(rooms_apart) > 1
+    for stop in (2, 4):  # Ctrl-C while tied, and after the untie: the same run
+        stopped = warm_run(tmp_path, f"s{stop}", stop_after=stop)
+        assert stopped["generation"] == stop
+        resumed = warm_run(tmp_path, f"s{stop}", resume=f"s{stop}/checkpoint.json")
+        assert resumed["hall_of_fame"] == straight["hall_of_fame"]
+        assert resumed["extra"] == straight["extra"]
+    cold = warm_run(tmp_path, "c", 2, share="0")  # no warm start: contextual from the first
+    assert cold["extra"] == {"untied_at": 0}
