@@ -16,10 +16,10 @@ what is left of its ``--minutes``). Stop it with Ctrl-C and run the same
 command again. Run as ``python experiments/paper_tables.py`` or, with each
 run's evaluation distributed, ``python -m scoop experiments/paper_tables.py``.
 
-Default budget: 8 techniques x 3 runs = 24 runs of 4.5 minutes is 108
+Default budget: 8 techniques x 3 runs = 24 runs of 4 minutes is 96
 minutes of evolution; a 400,000-battle test takes a few seconds, and a run
 overshoots its minutes by at most one generation (seconds; a contextual
-refinement or specialization step, up to about a minute): about two hours.
+refinement or specialization step, up to about a minute): under two hours.
 """
 
 import argparse
@@ -44,7 +44,7 @@ from soldier_deap.reproduce.report import write_report
 from soldier_deap.reproduce.techniques import TECHNIQUES, read_json
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-DEFAULT_MINUTES = 4.5
+DEFAULT_MINUTES = 4.0
 TEST_SEED = 0  # the seed of `soldier-deap test` and of every run's own final test
 """The one seed of every champion's tests on the other maps."""
 

@@ -182,7 +182,7 @@ def test_each_technique_parses_as_its_experiment_script():
 
 def test_the_default_budget():
     args = paper_tables.parse_args([])
-    assert (args.minutes, args.generations, args.population) == (4.5, None, 1000)
+    assert (args.minutes, args.generations, args.population) == (4.0, None, 1000)
     assert args.test_battles == 400_000 and args.runs == 3 and args.techniques == list(TECHNIQUES)
     assert args.out == os.path.join("runs", "paper_tables") and "paper" in args.maps
     assert paper_tables.parse_args(["--generations", "30"]).minutes is None
@@ -190,7 +190,7 @@ def test_the_default_budget():
 
 def test_a_resumed_run_gets_what_is_left_of_its_minutes(monkeypatch):
     args = paper_tables.parse_args([])
-    assert paper_tables.budget_argv(args, None) == ["--minutes", "4.5"]
+    assert paper_tables.budget_argv(args, None) == ["--minutes", "4"]
     monkeypatch.setattr(paper_tables, "read_checkpoint", lambda path: state)
     state = {"generation": 7, "elapsed": 60.0}
     assert paper_tables.budget_argv(args, "c.json") == ["--minutes", "3.5", "--resume", "c.json"]
