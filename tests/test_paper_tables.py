@@ -193,7 +193,7 @@ def test_a_resumed_run_gets_what_is_left_of_its_minutes(monkeypatch):
     assert paper_tables.budget_argv(args, None) == ["--minutes", "4"]
     monkeypatch.setattr(paper_tables, "read_checkpoint", lambda path: state)
     state = {"generation": 7, "elapsed": 60.0}
-    assert paper_tables.budget_argv(args, "c.json") == ["--minutes", "3.5", "--resume", "c.json"]
+    assert paper_tables.budget_argv(args, "c.json") == ["--minutes", "3", "--resume", "c.json"]
     state = {"generation": 7, "elapsed": 300.0}  # spent: no new generation, only the tests
     assert paper_tables.budget_argv(args, "c.json") == ["--generations", "7", "--resume", "c.json"]
     both = paper_tables.parse_args(["--minutes", "10", "--generations", "50"])
