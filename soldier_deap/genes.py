@@ -143,7 +143,7 @@ def random_point(spec, rng, rules=DEFAULT_RULES):
     point = []
     for lo, hi, kind in zip(low, high, spec.dimension_kinds(), strict=True):
         if kind == CONTINUOUS:
-            point.append(rng.uniform(lo, hi))
+            point.append(float(rng.uniform(lo, hi)))  # plain floats: they are written out
         else:
             point.append(float(rng.randint(int(lo), int(hi))))
     return point
@@ -163,7 +163,7 @@ def midpoint(a, b, spec, rng):
     out = []
     for x, y, kind in zip(a, b, spec.dimension_kinds(), strict=True):
         if kind == CONTINUOUS:
-            out.append((x + y) / 2.0)
+            out.append(float((x + y) / 2.0))
         elif kind == DISCRETE:
             out.append(_round((x + y) / 2.0))
         else:
@@ -189,6 +189,6 @@ def nudge(point, spec, rng, step=0.1, flip=0.1, rules=DEFAULT_RULES):
             out.append(1.0 - point[i] if rng.random() < flip else point[i])
             continue
         value = point[i] + step * (high[i] - low[i]) * direction[i] / norm
-        value = min(max(value, low[i]), high[i])
+        value = float(min(max(value, low[i]), high[i]))  # a plain float, not numpy's
         out.append(_round(value) if kind == DISCRETE else value)
     return out

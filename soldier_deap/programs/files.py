@@ -253,7 +253,7 @@ def format_genes(genes, set_name, context, labels=None, comments=()):
     lines = [f"# {c}" for c in comments]
     lines += [f"# set: {set_name}", f"# context: {context.to_text()}"]
     for i, gene in enumerate(genes):
-        where = " ".join(repr(v) for v in gene.point) if context.has_points else labels[i]
+        where = " ".join(repr(float(v)) for v in gene.point) if context.has_points else labels[i]
         lines.append(f"gene {where}: {gene.tree}")
     return "\n".join(lines) + "\n"
 

@@ -86,6 +86,27 @@ def test_nearest_point_genes_round_trip_and_build_their_selector():
     assert selector.points.tolist() == [[4.0, 6.5], [15.0, 12.0]]
 
 
+@pytest.mark.parametrize("space", ["xy", "generic"])
+def test_points_moved_by_evolution_round_trip_through_a_file(space):
+    # the bounds of the spaces are numpy arrays: moved points must still be written as numbers
+    import random
+
+    import numpy as np
+
+    from soldier_deap.genes import midpoint, nudge, random_point
+
+    pset, spec, rng = sets.get_pset("stack"), ContextSpec("nearest", space), random.Random(3)
+    a, b = random_point(spec, rng), random_point(spec, rng)
+    points = [a, midpoint(a, b, spec, rng), nudge(a, spec, rng, step=0.3)]
+    points.append([np.float64(v) for v in points[2]])  # numpy numbers, as a user may pass
+    genes = [Gene(p, parse_program(SHOOT, pset)) for p in points]
+    text = format_genes(genes, "stack", spec)
+    assert "np." not in text
+    loaded = parse_behaviour(text)
+    assert [g.point for g in loaded.genes] == [[float(v) for v in p] for p in points]
+    assert all(type(v) is float for p in points[:3] for v in p)
+
+
 def test_room_genes_are_put_in_the_selectors_order_and_must_match_the_map():
     text = "# context: rooms\n" + "".join(
         f"gene {letter}: RETURN(MY_X_POS, {i}.0, 0.0, 0.0, 0.0)\n"
