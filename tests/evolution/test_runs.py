@@ -180,13 +180,14 @@ def test_ctrl_c_keeps_the_last_checkpoint_and_the_run_resumes(tmp_path):
     import signal
     import time
 
-    args = ["stack_gp.py", "--population", "60", "--generations", "500", "--battles", "20"]
+    # more generations than any machine runs before the signal, however loaded it is
+    args = ["stack_gp.py", "--population", "60", "--generations", "100000", "--battles", "20"]
     args += ["--seed", "4", "--out", "run", "--test-battles", "0"]
     env = dict(os.environ, PYTHONPATH=ROOT)
     script = [sys.executable, os.path.join(ROOT, "experiments", args[0]), *args[1:]]
     proc = subprocess.Popen(script, cwd=tmp_path, env=env, stdout=subprocess.PIPE, text=True)
     checkpoint = tmp_path / "run" / "checkpoint.json"
-    for _ in range(600):
+    for _ in range(3000):
         if checkpoint.exists() and read_checkpoint(checkpoint)["generation"] >= 3:
             break
         time.sleep(0.1)
@@ -195,7 +196,7 @@ def test_ctrl_c_keeps_the_last_checkpoint_and_the_run_resumes(tmp_path):
     assert proc.returncode == 0
     assert "interrupted" in out
     stopped = read_checkpoint(checkpoint)
-    assert 3 <= stopped["generation"] < 500
+    assert 3 <= stopped["generation"] < 100000
     last_gen = int(out.strip().splitlines()[-2].split()[1])  # the last progress line
     # every generation shown is in the checkpoint, and the checkpoint is whole
     assert stopped["generation"] >= last_gen + 1
