@@ -91,7 +91,7 @@ def _share(text):
     return value
 
 
-def add_cgp_arguments(parser, context="rooms", evolve_contexts=False, gene_start="random"):
+def add_cgp_arguments(parser, context="rooms", evolve_contexts=False):
     """Add the options of a contextual GP run to an ``argparse`` parser."""
     parser.add_argument(
         "--context", default=context, choices=("rooms", "stages", "nearest xy", "nearest generic")
@@ -101,7 +101,7 @@ def add_cgp_arguments(parser, context="rooms", evolve_contexts=False, gene_start
     parser.add_argument(
         "--gene-start",
         choices=("random", "same"),
-        default=gene_start,
+        default=CGPConfig.gene_start,
         help="new individuals: a random tree per gene, or one tree copied into every gene",
     )
     parser.add_argument(
@@ -224,27 +224,17 @@ def run(args, out=sys.stdout):
         if state.generation % args.checkpoint_every == 0:
             save_checkpoint(checkpoint, state, meta)
 
+    def on_untie(state):
+        save_checkpoint(checkpoint, state, meta)
+        if not args.quiet:
+            print(f"genes untied at generation {state.generation}", file=out, flush=True)
+
     interrupted = False
     try:
         common = dict(elites=args.elites, chunks=chunks, on_generation=on_generation)
-        if isinstance(config, CGPConfig) and warm_start(state, config, args, deadline):
-            warm, limit = state.extra["warm"], args.generations
-            warm_deadline = deadline
-            if "seconds" in warm:
-                left = warm["seconds"] - state.elapsed
-                warm_deadline = time.monotonic() + left
-                warm_deadline = min(deadline, warm_deadline) if deadline else warm_deadline
-            else:
-                limit = min(limit, warm["generations"])
-            eaSoldier(state, tied_toolbox(toolbox), limit, deadline=warm_deadline, **common)
-            # It returns early only when its own budget (or the run's) is spent.
-            run_left = deadline is None or time.monotonic() < deadline
-            if state.generation < args.generations and run_left:
-                state.extra["untied_at"] = state.generation
-                save_checkpoint(checkpoint, state, meta)
-                if not args.quiet:
-                    print(f"genes untied at generation {state.generation}", file=out, flush=True)
-        if not isinstance(config, CGPConfig) or "untied_at" in state.extra:
+        if not isinstance(config, CGPConfig) or warm_phase(
+            state, toolbox, args, deadline, on_untie, **common
+        ):
             eaSoldier(
                 state, toolbox, args.generations, deadline=deadline, extra_step=extra_step,
                 **common,
@@ -257,6 +247,33 @@ def run(args, out=sys.stdout):
     if interrupted:
         print(f"interrupted: the run is saved in {checkpoint}; continue with --resume", file=out)
     return finish(state, toolbox, arena, args, folder, out, interrupted)
+
+
+def warm_phase(state, toolbox, args, deadline, on_untie, **options):
+    """Evolve a contextual run's warm start while it lasts; return whether the genes are untied.
+
+    The generations run with :func:`.cgp.tied_toolbox` until the plan of
+    :func:`warm_start` is spent, then ``state.extra["untied_at"]`` is set and
+    ``on_untie(state)`` called. ``False``: the run's own budget ended first.
+    ``options`` go to :func:`.algorithms.eaSoldier`.
+    """
+    if not warm_start(state, toolbox.config, args, deadline):
+        return True
+    warm, limit, warm_deadline = state.extra["warm"], args.generations, deadline
+    if "seconds" in warm:
+        ends = time.monotonic() + warm["seconds"] - state.elapsed
+        warm_deadline = ends if deadline is None else min(deadline, ends)
+    else:
+        limit = min(limit, warm["generations"])
+    eaSoldier(state, tied_toolbox(toolbox), limit, deadline=warm_deadline, **options)
+    # eaSoldier returns early only when its own budget (or the run's) is spent
+    if state.generation >= args.generations or (
+        deadline is not None and time.monotonic() >= deadline
+    ):
+        return False
+    state.extra["untied_at"] = state.generation
+    on_untie(state)
+    return True
 
 
 def warm_start(state, config, args, deadline):
@@ -348,7 +365,6 @@ def main(
     description=None,
     context=None,
     evolve_contexts=False,
-    gene_start="random",
 ):
     """Parse the command line and run; returns an exit status.
 
@@ -358,7 +374,7 @@ def main(
     parser = argparse.ArgumentParser(description=description or "Evolve a soldier behaviour.")
     add_run_arguments(parser, set_name, fitness)
     if context is not None:
-        add_cgp_arguments(parser, context, evolve_contexts, gene_start)
+        add_cgp_arguments(parser, context, evolve_contexts)
     args = parser.parse_args(argv)
     try:
         run(args)
