@@ -200,8 +200,8 @@ def generalize(folder, record, args):
             entry = {"applicable": False, "reason": f"not applicable: {reason}"}
             shown = "not applicable"
         entry["seconds"] = time.monotonic() - started
-        record["generalization_seconds"] = record.get("generalization_seconds", 0.0)
-        record["generalization_seconds"] += entry["seconds"]
+        spent = record.get("generalization_seconds", 0.0)  # absent in older records
+        record["generalization_seconds"] = spent + entry["seconds"]
         data["maps"][map_name] = entry
         write_json(path, data)
         print(f"   {record['technique']} run {record['run']} on {map_name}: {shown}", flush=True)
