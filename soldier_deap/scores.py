@@ -230,6 +230,56 @@ def staged_fitness(t: Tally) -> tuple[int, float]:
     return _staged(t)
 
 
+def staged_wins_fitness(t: Tally) -> tuple[int, float]:
+    """Return the ``staged-wins`` fitness ``(stage, value)``: find, then win.
+
+    It keeps the paper's first stage (finding the enemy in more than half the
+    battles) but then scores what the test program measures, so that no stage
+    pays a soldier for keeping out of fights (the hiding trap of
+    ``docs/evolution.md``):
+
+    - stage 1, value ``f1 = F1/N``, when ``2*F1 <= N`` (as :func:`staged_fitness`);
+    - stage 2 otherwise, value ``(S1 + P1/2 - D1/10 + F1/10) / N``.
+
+    A win is worth 1 and a perfect win 1.5, a loss costs 0.1: a fight is worth
+    taking whenever it is won more than once for every ten times it is lost, so a soldier that
+    draws every battle scores ``f1/10`` at most and any soldier that wins more
+    than a few battles beats it. Compared stage first, as ``staged``.
+
+    Returns:
+        ``(stage, value)``: ``stage`` an ``int`` in 1..2, ``value`` a ``float``.
+
+    Raises:
+        ValueError: If the tally holds no battles.
+    """
+    _require_battles(t)
+    n = t.n
+    if 2 * t.found <= n:
+        return 1, t.found / n
+    return 2, (t.wins + 0.5 * t.perfect - 0.1 * t.losses + 0.1 * t.found) / n
+
+
+def battle_cases(outcomes: Outcomes) -> np.ndarray:
+    """Return each battle's score as a test case of lexicase selection.
+
+    The levels follow the staging of the fitnesses: ``0`` not found, ``1``
+    found, ``2`` hit the enemy at least once, ``3`` won, ``4`` won without
+    being hit (a battle in which both die is a win that was hit: ``3``).
+
+    Args:
+        outcomes: ``N`` battles.
+
+    Returns:
+        ``int8[N]``, each in ``0..4``; higher is better.
+    """
+    found = outcomes.found.astype(np.int8)
+    hit = (outcomes.hits_given > 0).astype(np.int8)
+    win = outcomes.win.astype(np.int8)
+    perfect = (outcomes.win & (outcomes.hits_taken == 0)).astype(np.int8)
+    # a hit implies found and a win implies a hit, so the sum is the level
+    return found + hit + win + perfect
+
+
 def staged_paper_fitness(t: Tally) -> float:
     """Return the paper's staged fitness as one number (``f1``, ``f2`` or ``f3``).
 
@@ -381,6 +431,12 @@ def staged_values(t: Tally) -> tuple[float, float]:
     return (float(stage), value)
 
 
+def staged_wins_values(t: Tally) -> tuple[float, float]:
+    """Return ``(stage, value)`` as floats, the DEAP values of ``staged-wins``."""
+    stage, value = staged_wins_fitness(t)
+    return (float(stage), value)
+
+
 def staged_paper_values(t: Tally) -> tuple[float]:
     """Return ``(staged_paper_fitness(t),)``, the values of ``staged-paper``."""
     return (staged_paper_fitness(t),)
@@ -390,6 +446,7 @@ FITNESSES: dict[str, FitnessSpec] = {
     "points": FitnessSpec(points_values, (1.0,)),
     "staged": FitnessSpec(staged_values, (1.0, 1.0)),
     "staged-paper": FitnessSpec(staged_paper_values, (1.0,)),
+    "staged-wins": FitnessSpec(staged_wins_values, (1.0, 1.0)),
 }
 """Fitness name -> ``(values function of a Tally, DEAP weights)``; ``staged`` is the default."""
 

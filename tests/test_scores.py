@@ -206,7 +206,7 @@ def test_staged_ordering_as_deap_compares():
 
 
 def test_fitness_registry():
-    assert set(FITNESSES) == {"points", "staged", "staged-paper"}
+    assert set(FITNESSES) == {"points", "staged", "staged-paper", "staged-wins"}
     t = Tally.from_outcomes(outcomes_of([r for r, _ in HAND_BATTLES]))
     values, weights = get_fitness("points")
     assert values(t) == (points_fitness(t),) and weights == (1.0,)
@@ -222,6 +222,54 @@ def test_fitness_registry():
         get_fitness("nope")
     for name in FITNESSES:
         assert name in str(info.value)
+
+
+def test_staged_wins_pays_wins_not_draws():
+    values, weights = FITNESSES["staged-wins"]
+    fitness = make_fitness_class("staged-wins", weights)
+
+    def fit(t):
+        f = fitness()
+        f.values = values(t)
+        return f
+
+    # stage 1 is the paper's: finding in at most half the battles
+    assert values(tally(100, found=50, wins=10, perfect=5, losses=10)) == (1.0, 0.5)
+    # the hider (finds, never fights) loses to a fighter that wins one fight in ten lost
+    hider = fit(tally(100, found=95, wins=0, perfect=0, losses=0))
+    fighter = fit(tally(100, found=95, wins=6, perfect=0, losses=50))
+    assert fighter > hider
+    # the paper's staged fitness prefers the hider: the trap this fitness removes
+    staged_values = FITNESSES["staged"].values
+    assert staged_values(tally(100, found=95, wins=6, perfect=0, losses=50)) < staged_values(
+        tally(100, found=95, wins=0, perfect=0, losses=0)
+    )
+    # a perfect win is worth more than a win, a loss costs
+    assert fit(tally(100, found=95, wins=60, perfect=31, losses=20)) > fit(
+        tally(100, found=95, wins=60, perfect=30, losses=20)
+    )
+    assert fit(tally(100, found=95, wins=60, perfect=30, losses=19)) > fit(
+        tally(100, found=95, wins=60, perfect=30, losses=20)
+    )
+    stage, value = values(tally(100, found=95, wins=60, perfect=30, losses=20))
+    assert stage == 2.0 and value == pytest.approx((60 + 15 - 2 + 9.5) / 100)
+
+
+def test_battle_cases_rank_the_stages_of_a_battle():
+    from soldier_deap.scores import battle_cases
+
+    o = outcomes_of([r for r, _ in HAND_BATTLES])
+    cases = battle_cases(o)
+    assert cases.dtype == np.int8 and cases.shape == (len(o),)
+    for i in range(len(o)):
+        expected = (
+            4 if o.win[i] and o.hits_taken[i] == 0
+            else 3 if o.win[i]
+            else 2 if o.hits_given[i] > 0
+            else 1 if o.found[i]
+            else 0
+        )  # fmt: skip
+        assert cases[i] == expected, i
 
 
 def test_fitness_registry_pickles():

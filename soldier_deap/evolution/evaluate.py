@@ -18,6 +18,8 @@ task it travels as a line, or as a tuple of ``(point or None, line)`` pairs.
 from dataclasses import dataclass
 from functools import lru_cache
 
+import numpy as np
+
 from soldier_deap import scores
 from soldier_deap.arena import get_arena, parse_map
 from soldier_deap.evolution import parallel
@@ -40,9 +42,13 @@ class EvalSpec:
     battles: int
     engine: str = "fast"
     context: str | None = None  # ContextSpec.to_text() of contextual individuals
+    cases: bool = False  # also keep each battle's score (lexicase selection needs them)
 
     @classmethod
-    def make(cls, set_name, fitness, arena, rules, seed, battles, engine="fast", context=None):
+    def make(
+        cls, set_name, fitness, arena, rules, seed, battles, engine="fast", context=None,
+        cases=False,
+    ):  # fmt: skip
         """Build a spec from live objects (an ``Arena`` and a ``Rules``)."""
         scores.get_fitness(fitness)  # fail early on an unknown name
         if engine not in ("fast", "reference"):
@@ -59,6 +65,7 @@ class EvalSpec:
             int(battles),
             engine,
             None if context is None else context.to_text(),
+            bool(cases),
         )
 
     def first_battle(self, generation):
@@ -99,6 +106,22 @@ def tallies_of(individuals, spec, generation, first_battle=None):
     is set; ``first_battle`` overrides the generation's first battle index.
     Returns a list of :class:`soldier_deap.scores.Tally`, one each, in order.
     """
+    return [t for t, _ in evaluations_of(individuals, spec, generation, first_battle)]
+
+
+def evaluations_of(individuals, spec, generation, first_battle=None):
+    """Like :func:`tallies_of`, but return ``(tally, cases)`` pairs.
+
+    ``cases`` is ``None`` unless ``spec.cases``; then it is each battle's
+    :func:`soldier_deap.scores.battle_cases`, ``int8[spec.battles]``.
+    """
+    return [
+        (scores.Tally.from_outcomes(o, rules), scores.battle_cases(o) if spec.cases else None)
+        for o, rules in _outcomes_of(individuals, spec, generation, first_battle)
+    ]
+
+
+def _outcomes_of(individuals, spec, generation, first_battle=None):
     rules, pset, arena = _context(spec)
     first = spec.first_battle(generation) if first_battle is None else first_battle
     trees, selectors = _behaviours(individuals, spec, arena, rules)
@@ -108,7 +131,7 @@ def tallies_of(individuals, spec, generation, first_battle=None):
 
         battles = range(first, first + spec.battles)
         return [
-            scores.Tally.from_outcomes(
+            (
                 Outcomes.from_records(
                     play_reference(t, pset, arena, rules, spec.seed, battles, selector)
                 ),
@@ -128,7 +151,7 @@ def tallies_of(individuals, spec, generation, first_battle=None):
         selectors=selectors,
         first_battle=first,
     )
-    return [scores.Tally.from_outcomes(o, rules) for o in outcomes]
+    return [(o, rules) for o in outcomes]
 
 
 def choose_champion(candidates, spec, battles):
@@ -170,16 +193,21 @@ def from_task_item(item, pset):
 
 
 def run_task(task):
-    """Evaluate an :class:`EvalTask`; returns a list of ``(fitness values, tally dict)``.
+    """Evaluate an :class:`EvalTask`; returns a list of ``(fitness values, tally dict, cases)``.
 
-    This is the function ``toolbox.map`` sends to workers.
+    ``cases`` is ``None``, or each battle's case score as ``bytes`` (one
+    ``int8`` a battle) when ``task.spec.cases``. This is the function
+    ``toolbox.map`` sends to workers.
     """
     if parallel.scoop_running():
         parallel.worker_init()  # one engine thread per SCOOP process, or they oversubscribe
     rules, pset, _ = _context(task.spec)
     individuals = [from_task_item(item, pset) for item in task.programs]
     values = scores.get_fitness(task.spec.fitness).values
-    return [(values(t), t.to_dict()) for t in tallies_of(individuals, task.spec, task.generation)]
+    return [
+        (values(t), t.to_dict(), None if cases is None else cases.tobytes())
+        for t, cases in evaluations_of(individuals, task.spec, task.generation)
+    ]
 
 
 def chunked(items, chunks):
@@ -201,23 +229,26 @@ def evaluate_population(population, spec, generation, map_=map, chunks=1):
     built-in); the population is sent in ``chunks`` pieces. Sets each
     individual's ``fitness.values`` and its ``tally`` attribute (a ``Tally``);
     returns the number of individuals evaluated. Results do not depend on
-    ``map_`` or ``chunks``.
+    ``map_`` or ``chunks``. With ``spec.cases`` each individual also gets a
+    ``cases`` attribute (``int8[spec.battles]``, :func:`scores.battle_cases`).
     """
     if getattr(map_, "func", map_) is map:  # toolbox.register wraps it in a partial
         # In this process the trees need no trip through their strings.
         values = scores.get_fitness(spec.fitness).values
-        for ind, tally in zip(population, tallies_of(population, spec, generation), strict=True):
+        evaluated = evaluations_of(population, spec, generation)
+        for ind, (tally, cases) in zip(population, evaluated, strict=True):
             ind.fitness.values = values(tally)
-            ind.tally = tally
+            ind.tally, ind.cases = tally, cases
         return len(population)
     lines = [to_task_item(ind) for ind in population]
     pieces = chunked(list(range(len(lines))), chunks)
     tasks = [EvalTask(spec, generation, tuple(lines[i] for i in piece)) for piece in pieces]
     done = 0
     for piece, results in zip(pieces, map_(run_task, tasks), strict=True):
-        for i, (values, tally) in zip(piece, results, strict=True):
+        for i, (values, tally, cases) in zip(piece, results, strict=True):
             population[i].fitness.values = values
             population[i].tally = scores.Tally(**tally)
+            population[i].cases = None if cases is None else np.frombuffer(cases, np.int8)
             done += 1
     return done
 
