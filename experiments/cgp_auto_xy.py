@@ -13,7 +13,6 @@ from soldier_deap.evolution.run import main
 if __name__ == "__main__":
     status = main(
         set_name="stack",
-        fitness="staged",
         description=__doc__,
         context="nearest xy",
         evolve_contexts=True,

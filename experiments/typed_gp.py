@@ -1,4 +1,7 @@
-"""Typed GP: the typed primitive set with the staged fitness (the paper's results section).
+"""Typed GP: the typed primitive set (the paper's results section).
+
+Search settings come from ``--preset`` (default ``strong``, the study's best;
+``--preset paper`` for the paper's).
 
 Run as `python experiments/typed_gp.py` or distributed as `python -m scoop experiments/typed_gp.py`.
 """
@@ -8,6 +11,6 @@ import sys
 from soldier_deap.evolution.run import main
 
 if __name__ == "__main__":
-    status = main(set_name="typed", fitness="staged", description=__doc__)
+    status = main(set_name="typed", description=__doc__)
     if status:  # a plain exit: SCOOP reports SystemExit(0) as an error
         sys.exit(status)

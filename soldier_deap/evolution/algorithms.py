@@ -131,6 +131,81 @@ def vary(population, toolbox, n, cxpb, mutpb):
     return offspring
 
 
+def demes(size, islands):
+    """Split ``range(size)`` into ``islands`` contiguous ``range`` s of near-equal size."""
+    islands = max(1, min(islands, size))
+    step, extra = divmod(size, islands)
+    out, start = [], 0
+    for i in range(islands):
+        stop = start + step + (1 if i < extra else 0)
+        out.append(range(start, stop))
+        start = stop
+    return out
+
+
+def vary_islands(population, toolbox, n, cxpb, mutpb, islands, migrate):
+    """Return ``n`` new individuals, each island (deme) bred from its own members.
+
+    The population is cut into ``islands`` contiguous demes (:func:`demes`);
+    each breeds as many offspring as it has members by :func:`vary` (the last
+    deme ``len(population) - n`` fewer: the elites take their places), so the
+    demes keep their places in the next population. With ``migrate``, each
+    deme's best individual is copied into a random place of the next deme's
+    offspring (a ring, as DEAP's ``migRing``). Draws from the global ``random``.
+    """
+    parts = demes(len(population), islands)
+    offspring = []
+    for d, deme in enumerate(parts):
+        count = len(deme) - (len(population) - n if d == len(parts) - 1 else 0)
+        kids = vary([population[i] for i in deme], toolbox, count, cxpb, mutpb)
+        if migrate and kids:
+            source = parts[(d - 1) % len(parts)]
+            migrant = toolbox.clone(max((population[i] for i in source), key=_fitness))
+            del migrant.fitness.values
+            migrant.tally = None
+            kids[random.randrange(len(kids))] = migrant
+        offspring.extend(kids)
+    return offspring
+
+
+def _fitness(ind):
+    return ind.fitness
+
+
+def retest(population, toolbox, generation, top, battles):
+    """Play the ``top`` best of ``population`` on ``battles`` more battles; return them.
+
+    Their fitness becomes that of their generation's battles and the extra
+    ones together (their tallies added), so the hall of fame, the elites and
+    the champion are chosen on ``spec.battles + battles`` battles instead of
+    the few every individual plays. The extra battles of generation ``g`` are
+    indices ``RETEST_FIRST_BATTLE + g * battles ..``, neither training,
+    validation nor test battles. Ties keep the population's order.
+    """
+    from dataclasses import replace
+
+    from soldier_deap.evolution.evaluate import tallies_of
+
+    spec = toolbox.spec
+    order = sorted(range(len(population)), key=lambda i: population[i].fitness, reverse=True)
+    chosen = [population[i] for i in order[:top]]
+    extra = tallies_of(
+        chosen,
+        replace(spec, battles=battles, cases=False),
+        generation,
+        first_battle=RETEST_FIRST_BATTLE + generation * battles,
+    )
+    values = scores.get_fitness(spec.fitness).values
+    for ind, tally in zip(chosen, extra, strict=True):
+        ind.tally = ind.tally + tally
+        ind.fitness.values = values(ind.tally)
+    return chosen
+
+
+RETEST_FIRST_BATTLE = 1 << 38
+"""The first battle index of :func:`retest` (below validation, far above training)."""
+
+
 def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
     state,
     toolbox,
@@ -168,6 +243,8 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
         nevals = evaluate_population(
             population, toolbox.spec, state.generation, toolbox.map, chunks
         )
+        if config.retest:
+            retest(population, toolbox, state.generation, config.retest_top, config.retest)
         hall_of_fame = copy.deepcopy(state.hall_of_fame)
         hall_of_fame.update(population)
         best = max(population, key=lambda ind: ind.fitness)
@@ -176,7 +253,15 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
         saved = random.getstate()
         random.setstate(state.random_state)
         try:
-            offspring = vary(population, toolbox, len(population) - keep, config.cxpb, config.mutpb)
+            n = len(population) - keep
+            if config.islands > 1:
+                every = config.migrate_every
+                migrate = state.generation > 0 and state.generation % every == 0
+                offspring = vary_islands(
+                    population, toolbox, n, config.cxpb, config.mutpb, config.islands, migrate
+                )
+            else:
+                offspring = vary(population, toolbox, n, config.cxpb, config.mutpb)
             if extra_step is not None:
                 newcomers = extra_step(population, toolbox, state.generation)
                 offspring[: len(newcomers)] = newcomers

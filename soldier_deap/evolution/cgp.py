@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from deap import base, tools
 
 from soldier_deap import scores
-from soldier_deap.evolution import cgp_operators, operators
+from soldier_deap.evolution import cgp_operators, operators, selection
 from soldier_deap.evolution.evaluate import EvalSpec, Evaluator, tallies_of
 from soldier_deap.evolution.specialize import specialize
 from soldier_deap.evolution.toolbox import GPConfig, individual_class, make_toolbox
@@ -107,6 +107,26 @@ class CGPConfig:
         return self.gp.mutpb
 
     @property
+    def islands(self):
+        """Demes (of the GP settings)."""
+        return self.gp.islands
+
+    @property
+    def migrate_every(self):
+        """Generations between migrations (of the GP settings)."""
+        return self.gp.migrate_every
+
+    @property
+    def retest(self):
+        """Extra battles for the best of each generation (of the GP settings)."""
+        return self.gp.retest
+
+    @property
+    def retest_top(self):
+        """How many of the best are retested (of the GP settings)."""
+        return self.gp.retest_top
+
+    @property
     def set_name(self):
         """The primitive set's name."""
         return self.gp.set_name
@@ -132,7 +152,14 @@ def make_cgp_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     toolbox.pset, toolbox.config, toolbox.arena, toolbox.rules = pset, config, arena, rules
     toolbox.context = spec
     toolbox.spec = EvalSpec.make(
-        config.set_name, config.fitness, arena, rules, seed, config.gp.battles, context=spec
+        config.set_name,
+        config.fitness,
+        arena,
+        rules,
+        seed,
+        config.gp.battles,
+        context=spec,
+        cases=selection.needs_cases(config.gp.selection),
     )
     toolbox.register(
         "genes", _new_genes, count, pset, spec, config.gp.init_min, config.gp.init_max,
@@ -142,7 +169,7 @@ def make_cgp_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     toolbox.register("population", tools.initRepeat, list, toolbox.individual)
     toolbox.register("individual_from", individual)
     toolbox.register("evaluate", Evaluator(toolbox.spec))
-    toolbox.register("select", tools.selTournament, tournsize=config.gp.tournament)
+    selection.register_selection(toolbox, config.gp.selection, config.gp.tournament)
     toolbox.register("mutate_tree", gp_toolbox.mutate)
     toolbox.register("mate_tree", gp_toolbox.mate)
     toolbox.register(

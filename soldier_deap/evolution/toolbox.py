@@ -18,7 +18,7 @@ from dataclasses import dataclass
 from deap import base, creator, gp, tools
 
 from soldier_deap import scores
-from soldier_deap.evolution import operators
+from soldier_deap.evolution import operators, selection
 from soldier_deap.evolution.evaluate import EvalSpec, Evaluator
 from soldier_deap.programs import sets
 from soldier_deap.rules import DEFAULT_RULES
@@ -36,6 +36,11 @@ class GPConfig:
     mutation_min: int = 0
     mutation_max: int = 3
     tournament: int = 2
+    selection: str = "tournament"  # a name of selection.SELECTIONS
+    islands: int = 1  # demes bred apart, with ring migration (algorithms.vary)
+    migrate_every: int = 10  # generations between migrations when islands > 1
+    retest: int = 0  # extra battles for the best of each generation (algorithms.retest)
+    retest_top: int = 10  # how many of the best are retested
     cxpb: float = 0.8
     mutpb: float = 0.15
     parameter_mutation: float = 1.0 / 3.0
@@ -46,7 +51,15 @@ class GPConfig:
             known = ", ".join(sorted(sets.PRIMITIVE_SETS))
             raise ValueError(f"unknown primitive set {self.set_name!r}; known sets: {known}")
         scores.get_fitness(self.fitness)
-        for name in ("battles", "init_min", "tournament"):
+        if self.selection not in selection.SELECTIONS:
+            known = ", ".join(selection.SELECTIONS)
+            raise ValueError(f"unknown selection {self.selection!r}; known: {known}")
+        if self.retest < 0 or self.retest_top < 1:
+            raise ValueError(
+                f"GPConfig.retest must be >= 0 and retest_top >= 1, got {self.retest},"
+                f" {self.retest_top}"
+            )
+        for name in ("battles", "init_min", "tournament", "islands", "migrate_every"):
             if getattr(self, name) < 1:
                 raise ValueError(f"GPConfig.{name} must be >= 1, got {getattr(self, name)}")
         if self.init_max < self.init_min or self.mutation_max < self.mutation_min < 0:
@@ -102,8 +115,9 @@ def make_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     toolbox.pset = pset
     toolbox.config = config
     toolbox.spec = EvalSpec.make(
-        config.set_name, config.fitness, arena, rules, seed, config.battles
-    )
+        config.set_name, config.fitness, arena, rules, seed, config.battles,
+        cases=selection.needs_cases(config.selection),
+    )  # fmt: skip
     if config.init_max > rules.max_height:
         raise ValueError(
             f"GPConfig.init_max {config.init_max} is above the height limit {rules.max_height}"
@@ -113,7 +127,7 @@ def make_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     toolbox.register("population", tools.initRepeat, list, toolbox.individual)
     toolbox.register("individual_from", individual)
     toolbox.register("evaluate", Evaluator(toolbox.spec))
-    toolbox.register("select", tools.selTournament, tournsize=config.tournament)
+    selection.register_selection(toolbox, config.selection, config.tournament)
     toolbox.register("expr_mut", gp.genGrow, min_=config.mutation_min, max_=config.mutation_max)
     toolbox.register("mate", operators.cxSubtree, pset=pset)
     toolbox.register(
@@ -126,6 +140,7 @@ def make_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     toolbox.decorate("mate", *operators.limit(rules))
     toolbox.decorate("mutate", *operators.limit(rules))
     toolbox.register("map", map)
+    toolbox.register("clone", operators.clone)
     return toolbox
 
 

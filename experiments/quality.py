@@ -1,0 +1,147 @@
+"""A study of soldier quality: named configurations, R seeds each, under one budget.
+
+Each configuration of ``soldier_deap.reproduce.study.CONFIGS`` (or
+``--configs NAME ...``) is run once for each seed of ``--seeds`` into
+``OUT/CONFIG/seed-S``, as ``experiments/stack_gp.py`` with the
+configuration's options and the budget (``--population``, ``--generations``
+and/or ``--minutes``); every champion is tested on ``--test-battles``
+battles; then ``--report`` (default ``docs/quality.md``) is written from the
+run folders with medians, ranges, trapped runs and the comparison with
+``--reference``.
+
+It resumes: a run with a complete test is not run again, an unfinished one
+continues from its checkpoint. Stop it with Ctrl-C and run the same command
+again. Run as ``python experiments/quality.py`` or, each run's evaluation
+distributed, ``python -m scoop experiments/quality.py``.
+"""
+
+import argparse
+import os
+import shlex
+import sys
+import time
+
+from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes
+from soldier_deap.atomic import write_json
+from soldier_deap.evolution import parallel
+from soldier_deap.evolution.checkpoint import CheckpointError, read_checkpoint
+from soldier_deap.evolution.run import add_run_arguments, run
+from soldier_deap.reproduce import study, techniques
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def parse_args(argv=None):
+    """Parse the study's command line."""
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    parser.add_argument("--configs", nargs="+", choices=list(study.CONFIGS), metavar="NAME",
+                        default=None, help=f"a subset of: {' '.join(study.CONFIGS)}")  # fmt: skip
+    parser.add_argument("--seeds", nargs="+", type=non_negative_int, default=[101, 102, 103],
+                        help="one run per seed and configuration")  # fmt: skip
+    parser.add_argument("--population", type=positive_int, default=500)
+    parser.add_argument("--generations", type=positive_int, default=100, help="per run")
+    parser.add_argument("--minutes", type=positive_minutes, default=None, help="per run")
+    parser.add_argument("--set", dest="set_name", default="stack", help="primitive set")
+    parser.add_argument("--map", default="paper", help="the training map")
+    parser.add_argument("--test-battles", type=positive_int, default=400_000)
+    parser.add_argument("--reference", default="paper", help="configuration compared with")
+    parser.add_argument("--out", default=os.path.join("runs", "quality"))
+    parser.add_argument("--report", default=os.path.join(ROOT, "docs", "quality.md"))
+    parser.add_argument("--report-only", action="store_true", help="write the report only")
+    parser.add_argument("--workers", type=positive_int, default=1, help="processes per run")
+    parser.add_argument("--quiet", action="store_true", help="no line per generation")
+    args = parser.parse_args(argv)
+    args.configs = args.configs or list(study.CONFIGS)
+    return args
+
+
+def run_args(name, seed, args, checkpoint):
+    """The parsed options of configuration ``name``'s run with ``seed``."""
+    folder = study.run_folder(args.out, name, seed)
+    argv = [*study.CONFIGS[name][1], "--set", args.set_name, "--population",
+            str(args.population), "--generations", str(args.generations), "--seed", str(seed),
+            "--map", args.map, "--out", folder, "--test-battles", str(args.test_battles),
+            "--workers", str(args.workers), *(["--quiet"] if args.quiet else [])]  # fmt: skip
+    if args.minutes:
+        minutes = args.minutes
+        if checkpoint:
+            minutes -= read_checkpoint(checkpoint)["elapsed"] / 60
+        argv += ["--minutes", f"{max(minutes, 1e-3):.6g}"]
+    if checkpoint:
+        argv += ["--resume", checkpoint]
+    parser = argparse.ArgumentParser(prog="stack_gp.py")
+    add_run_arguments(parser)
+    return parser.parse_args(argv), argv
+
+
+def ensure_run(name, seed, args, command):
+    """Evolve (or continue) and test one run; return whether it evolved."""
+    folder = study.run_folder(args.out, name, seed)
+    test = techniques.read_json(os.path.join(folder, "test.json")) or {}
+    if test.get("test", {}).get("n") == args.test_battles:
+        return False
+    os.makedirs(folder, exist_ok=True)
+    checkpoint = os.path.join(folder, "checkpoint.json")
+    checkpoint = checkpoint if os.path.exists(checkpoint) else None
+    run_options, argv = run_args(name, seed, args, checkpoint)
+    record_path = os.path.join(folder, "study.json")
+    record = techniques.read_json(record_path) or {"config": name, "seed": seed, "sessions": []}
+    record["options"] = study.CONFIGS[name][1]
+    record["budget"] = {"population": args.population, "generations": args.generations,
+                        "minutes": args.minutes}  # fmt: skip
+    session = {"start": techniques.now(), "argv": argv, "command": command}
+    record["sessions"].append(session)
+    write_json(record_path, record)
+    print(f"== {name} seed {seed}" + (" (resumed)" if checkpoint else "") + f" -> {folder}",
+          flush=True)  # fmt: skip
+    started = time.monotonic()
+    try:
+        result = run(run_options)
+    finally:
+        session.update(end=techniques.now(), wall_seconds=time.monotonic() - started)
+        write_json(record_path, record)
+    if "test" not in result:  # run.py caught a Ctrl-C and saved the checkpoint
+        raise KeyboardInterrupt
+    return True
+
+
+def budget_text(args):
+    """The budget of every run, in words."""
+    parts = [f"population {args.population}", f"{args.generations} generations"]
+    if args.minutes:
+        parts.append(f"at most {args.minutes:g} minutes")
+    return ", ".join(parts) + f", {args.set_name} set, map `{args.map}`"
+
+
+def main(argv=None):
+    """Run what is missing, then write the report; return an exit status."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = parse_args(argv)
+    prefix = ["python", "-m", "scoop"] if parallel.scoop_running() else ["python"]
+    command = shlex.join([*prefix, "experiments/quality.py", *argv])
+    status = 0
+    if not args.report_only:
+        try:
+            for seed in args.seeds:  # every configuration's first seed first
+                for name in args.configs:
+                    ensure_run(name, seed, args, command)
+        except KeyboardInterrupt:
+            print("interrupted: run the same command again to continue", file=sys.stderr)
+            status = 130
+        except (CheckpointError, ValueError) as error:
+            print(f"error: {error}", file=sys.stderr)
+            status = 2
+    found = study.load_study(args.out, args.configs)
+    rows = study.study_rows(found, args.reference)
+    path = study.write_quality(args.report, rows, args.reference, budget_text(args), command)
+    print(f"{path}: {sum(r['runs'] for r in rows)} finished runs")
+    return status
+
+
+if __name__ == "__main__":
+    status = main()
+    if status:  # a plain exit: SCOOP reports SystemExit(0) as an error
+        sys.exit(status)

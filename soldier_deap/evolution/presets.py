@@ -1,0 +1,42 @@
+"""Named sets of run settings: the paper's, and the project's default.
+
+A preset is a dict of ``argparse`` destinations (as :func:`.run.add_run_arguments`
+names them) to values; :func:`apply_preset` makes them the parser's defaults,
+so an option given on the command line still wins over its preset.
+
+- ``paper``: the settings as the paper writes them and ``RULES.md`` pins them:
+  tournaments of two on the staged fitness, 120 battles an evaluation, no
+  islands, no retest.
+- ``strong`` (the default): what issue 13's study found best (``docs/quality.md``).
+"""
+
+PRESETS = {
+    "paper": {
+        "fitness": "staged",
+        "selection": "tournament",
+        "tournament": 2,
+        "battles": 120,
+        "islands": 1,
+        "retest": 0,
+    },
+    "strong": {
+        "fitness": "staged-wins",
+        "selection": "tournament",
+        "tournament": 2,
+        "battles": 120,
+        "islands": 1,
+        "retest": 0,
+    },
+}
+"""Preset name -> settings (``argparse`` destinations -> values)."""
+
+DEFAULT_PRESET = "strong"
+"""The preset of ``soldier-deap evolve`` and ``experiments/*.py`` unless told otherwise."""
+
+
+def apply_preset(parser, name, overrides=None):
+    """Make preset ``name``'s settings (then ``overrides``) the defaults of ``parser``."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; known: {', '.join(PRESETS)}")
+    parser.set_defaults(**PRESETS[name], **(overrides or {}))
+    return parser

@@ -1,0 +1,91 @@
+"""Parent selection for a noisy, deceptive fitness made of many battles.
+
+The paper selects by tournaments of two on one staged number. This module
+adds what issue 13's study tried, as DEAP-style selection functions
+``sel*(individuals, k, ...) -> list`` that draw from the global ``random``
+(the loop loads the run's own random state into it), and the registry
+:data:`SELECTIONS` that :func:`register_selection` puts into a toolbox:
+
+- ``tournament``: DEAP's ``selTournament`` (size ``GPConfig.tournament``).
+- ``double``: DEAP's ``selDoubleTournament``, fitness tournaments of size
+  ``tournament`` whose winners meet in size tournaments (parsimony 1.4): bloat
+  control without a hard wall.
+- ``lexicase``: lexicase selection over the generation's battles
+  (:func:`selLexicase`): each parent is the survivor of the battles taken in
+  a random order, keeping at each the individuals with the best case score
+  (:func:`soldier_deap.scores.battle_cases`).
+"""
+
+import random
+
+import numpy as np
+from deap import tools
+
+
+def selLexicase(individuals, k):  # noqa: N802 - DEAP's naming
+    """Select ``k`` individuals by lexicase selection over their battles.
+
+    Every individual carries ``cases``, ``int8[B]``, one score a battle, all on
+    the same ``B`` battles (the generation's). For each pick the battles are
+    shuffled; the candidates (at first all) are cut, battle by battle, to
+    those with that battle's best score, until one is left or the battles run
+    out; a random survivor is picked. Draws from the global ``random``.
+
+    Args:
+        individuals: A list of evaluated individuals with ``cases``.
+        k: How many to select (with replacement).
+
+    Returns:
+        A list of ``k`` of the ``individuals`` (the same objects).
+    """
+    if not individuals:
+        raise ValueError("selLexicase needs individuals to select from")
+    cases = np.stack([np.asarray(ind.cases, dtype=np.int8) for ind in individuals])
+    n_cases = cases.shape[1]
+    everyone = np.arange(len(individuals))
+    chosen = []
+    order = list(range(n_cases))
+    for _ in range(k):
+        random.shuffle(order)
+        candidates = everyone
+        for case in order:
+            column = cases[candidates, case]
+            candidates = candidates[column == column.max()]
+            if len(candidates) == 1:
+                break
+        chosen.append(individuals[int(candidates[random.randrange(len(candidates))])])
+    return chosen
+
+
+SELECTIONS = ("tournament", "double", "lexicase")
+"""The names of the parent selections a run can use (``GPConfig.selection``)."""
+
+PARSIMONY_SIZE = 1.4
+"""The size tournament of ``double`` (Luke and Panait's recommended 1.4)."""
+
+
+def needs_cases(name):
+    """Whether selection ``name`` needs each battle's case score (``EvalSpec.cases``)."""
+    return name == "lexicase"
+
+
+def register_selection(toolbox, name, tournament):
+    """Register ``toolbox.select`` as selection ``name`` (one of :data:`SELECTIONS`).
+
+    ``tournament`` is the fitness tournament's size (``tournament``, ``double``).
+    """
+    if name == "tournament":
+        toolbox.register("select", tools.selTournament, tournsize=tournament)
+    elif name == "double":
+        toolbox.register(
+            "select",
+            tools.selDoubleTournament,
+            fitness_size=tournament,
+            parsimony_size=PARSIMONY_SIZE,
+            fitness_first=True,
+        )
+    elif name == "lexicase":
+        toolbox.register("select", selLexicase)
+    else:
+        raise ValueError(f"unknown selection {name!r}; known: {', '.join(SELECTIONS)}")
+    return toolbox

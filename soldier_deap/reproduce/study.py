@@ -1,0 +1,171 @@
+"""Studies of soldier quality: named configurations, R seeds each, one budget.
+
+``experiments/quality.py`` runs each configuration of :data:`CONFIGS` (a set
+of run options on top of the experiment script's, e.g. ``--preset paper`` or
+``--selection lexicase``) once per seed into ``OUT/CONFIG/seed-S/`` (the
+files of :func:`soldier_deap.evolution.run.run`, plus ``study.json``: how the
+run was made). :func:`load_study` reads those folders; :func:`study_rows`
+and :func:`write_quality` turn them into the rows of ``docs/quality.md``:
+medians and ranges of the champions' four test rates, the *trapped* runs
+(champion success below :data:`TRAPPED_BELOW`), and the comparison of each
+configuration's success with a reference configuration by the statistics of
+:mod:`soldier_deap.reproduce.stats` (Mann-Whitney U, Vargha-Delaney A12,
+Holm's correction).
+"""
+
+import glob
+import os
+from datetime import datetime, timezone
+
+import numpy as np
+
+from soldier_deap.atomic import write_text
+from soldier_deap.reproduce import techniques
+from soldier_deap.reproduce.techniques import RATES, read_json, read_log
+
+TRAPPED_BELOW = 0.20
+"""A run whose champion wins less than this share of its test battles is *trapped*."""
+
+CONFIGS = {
+    "paper": ("the paper's settings: staged fitness, tournaments of 2", ["--preset", "paper"]),
+    "wins": (
+        "staged-wins fitness (find, then win), tournaments of 2",
+        ["--preset", "paper", "--fitness", "staged-wins"],
+    ),
+    "wins-lexicase": (
+        "staged-wins fitness, lexicase selection over the generation's battles",
+        ["--preset", "paper", "--fitness", "staged-wins", "--selection", "lexicase"],
+    ),
+    "wins-retest": (
+        "staged-wins fitness, the 10 best of each generation retested on 1,000 battles",
+        ["--preset", "paper", "--fitness", "staged-wins", "--retest", "1000"],
+    ),
+    "wins-islands": (
+        "staged-wins fitness, 4 islands, ring migration every 10 generations",
+        ["--preset", "paper", "--fitness", "staged-wins", "--islands", "4"],
+    ),
+    "wins-double": (
+        "staged-wins fitness, double tournament (fitness 2, then size 1.4): bloat control",
+        ["--preset", "paper", "--fitness", "staged-wins", "--selection", "double"],
+    ),
+    "wins-t4": (
+        "staged-wins fitness, tournaments of 4",
+        ["--preset", "paper", "--fitness", "staged-wins", "--tournament", "4"],
+    ),
+    "paper-retest": (
+        "the paper's settings, the 10 best of each generation retested on 1,000 battles",
+        ["--preset", "paper", "--retest", "1000"],
+    ),
+    "paper-lexicase": (
+        "the paper's fitness for the hall of fame, lexicase selection of parents",
+        ["--preset", "paper", "--selection", "lexicase"],
+    ),
+    "strong": ("the `strong` preset (the default)", ["--preset", "strong"]),
+}
+"""Configuration name -> ``(description, run options)``."""
+
+
+def run_folder(out, name, seed):
+    """The folder of configuration ``name``'s run with ``seed``."""
+    return os.path.join(out, name, f"seed-{seed}")
+
+
+def load_study(out, names):
+    """Return ``{name: [record, ...]}``: the finished runs of each configuration.
+
+    A record is a ``dict`` of ``folder``, ``seed``, ``study`` (``study.json``),
+    ``test`` (``test.json``) and ``log`` (the generations' log entries), like
+    the records of :func:`soldier_deap.reproduce.techniques.load_runs`.
+    """
+    found = {}
+    for name in names:
+        found[name] = []
+        for folder in sorted(glob.glob(os.path.join(out, name, "seed-*"))):
+            test = read_json(os.path.join(folder, "test.json"))
+            study = read_json(os.path.join(folder, "study.json"))
+            if not test or "test" not in test or not study:
+                continue
+            found[name].append(
+                dict(folder=folder, seed=study["seed"], study=study, test=test,
+                     log=read_log(folder))
+            )  # fmt: skip
+        found[name].sort(key=lambda r: r["seed"])
+    return found
+
+
+def _rate(record, rate):
+    return record["test"]["test"][rate]["rate"]
+
+
+def study_rows(found, reference):
+    """Return one row ``dict`` per configuration with runs: medians, ranges, trapped, tests.
+
+    Keys: ``name``, ``runs``, ``seeds``, for each rate of
+    :data:`~soldier_deap.reproduce.techniques.RATES` its values, ``trapped``
+    (runs below :data:`TRAPPED_BELOW` success), ``generations`` (median) and,
+    but for ``reference``, the comparison of success with it (``u``, ``p``,
+    ``holm``, ``a12``, ``min_p`` as in :func:`techniques.compare`).
+    """
+    rows = []
+    for name, records in found.items():
+        if not records:
+            continue
+        row = dict(name=name, runs=len(records), seeds=[r["seed"] for r in records])
+        for rate in RATES:
+            row[rate] = [_rate(r, rate) for r in records]
+        row["trapped"] = sum(s < TRAPPED_BELOW for s in row["success"])
+        row["generations"] = float(np.median([r["test"].get("generations", 0) for r in records]))
+        rows.append(row)
+    comparisons = {c["name"]: c for c in techniques.compare(found, reference)}
+    for row in rows:
+        row.update(comparisons.get(row["name"], {}))
+    return rows
+
+
+def _p(value):
+    return "--" if value is None else f"{value:.2g}"
+
+
+def markdown(rows, reference, budget, command, notes=""):
+    """The text of ``docs/quality.md`` from :func:`study_rows`."""
+    lines = [
+        "# Soldier quality: what the search needs",
+        "",
+        f"*Written by `experiments/quality.py` on {datetime.now(timezone.utc).isoformat()}"
+        " from its run folders. `--report-only` writes it again.*",
+        "",
+        f"Budget of every run: {budget}. Each run's champion (its `best.txt`) is tested on"
+        " 400,000 battles of the `paper` map that no run trains on. Rates: percent of the"
+        " test battles, median (min-max) over the runs. *Trapped*: champion success below"
+        f" {TRAPPED_BELOW:.0%}. Against `{reference}`: the two-sided Mann-Whitney U test of"
+        " the runs' success, Holm's correction over the table, Vargha-Delaney A12 (the chance"
+        " that a run of the row beats one of the reference).",
+        "",
+        "| configuration | what it is | runs | success | perfect | found | killed | trapped"
+        " | generations | p (Holm) | A12 |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        description = CONFIGS.get(row["name"], ("",))[0]
+        versus = (
+            "reference" if row["name"] == reference
+            else f"{_p(row.get('p'))} ({_p(row.get('holm'))})"
+        )  # fmt: skip
+        a12 = "--" if row.get("a12") is None else f"{row['a12']:.2f}"
+        lines.append(
+            f"| `{row['name']}` | {description} | {row['runs']} | "
+            + " | ".join(
+                techniques.spread(row[r]) for r in ("success", "perfect", "found", "killed")
+            )  # fmt: skip
+            + f" | {row['trapped']} | {row['generations']:.0f} | {versus} | {a12} |"
+        )
+    lines += ["", f"Reproduce: `{command}`", ""]
+    if notes:
+        lines += [notes, ""]
+    return "\n".join(lines)
+
+
+def write_quality(path, rows, reference, budget, command, notes=""):
+    """Write :func:`markdown` to ``path`` (atomically); return ``path``."""
+    write_text(path, markdown(rows, reference, budget, command, notes))
+    return path
