@@ -5,18 +5,70 @@ returns them as a tuple, as DEAP's ``gp.cxOnePoint`` and ``gp.mutUniform`` do.
 They differ from DEAP's in two ways that soldier programs need: the RETURN root
 is never replaced (it is the only node of its type), and every changed tree is
 repaired (an ADF call that lands in an ADF body becomes 0.0, RULES 7). Size
-limits are added with DEAP's own ``gp.staticLimit`` (see :func:`limit`).
+and height limits (:func:`limit`) behave exactly as two of DEAP's
+``gp.staticLimit`` decorators, random draws included, at a fraction of the
+cost; :func:`clone` is DEAP's ``toolbox.clone`` (a deep copy) for trees,
+without walking the nodes (they are immutable and shared, as DEAP shares them).
 
 DEAP's operators draw from the global ``random`` module; the algorithm seeds it
 from the run's explicit state before each generation, so a run is reproducible.
 """
 
-import operator
+import copy
+import functools
 import random
 
 from deap import gp
 
 from soldier_deap.programs import sets
+from soldier_deap.scores import Tally
+
+_IMMUTABLE = (type(None), bool, int, float, str, bytes, Tally)
+
+
+def clone(individual):
+    """Return a copy of ``individual`` that shares nothing mutable with it.
+
+    For a ``gp.PrimitiveTree`` (a ``creator`` individual) it equals DEAP's
+    ``copy.deepcopy``: a new list of the same node objects (DEAP's deep copy of
+    a tree shares the nodes too), a new fitness with the same values, and the
+    other attributes copied (immutable ones, such as the ``tally``, shared).
+    Anything else is deep-copied. Register it as ``toolbox.clone``.
+    """
+    if not isinstance(individual, gp.PrimitiveTree):
+        return copy.deepcopy(individual)
+    cls = individual.__class__
+    new = list.__new__(cls)
+    list.extend(new, individual)
+    attributes = {}
+    for name, value in individual.__dict__.items():
+        if name == "fitness":
+            fitness = value.__class__()
+            fitness.wvalues = value.wvalues
+            value = fitness
+        elif not isinstance(value, _IMMUTABLE):
+            value = copy.deepcopy(value)
+        attributes[name] = value
+    new.__dict__.update(attributes)
+    return new
+
+
+def height(tree):
+    """Return the height of a prefix list of nodes (``tree.height`` of DEAP, faster).
+
+    The root is at depth 0, as DEAP counts it; ``tree`` is a ``gp.PrimitiveTree``.
+    """
+    stack = [0]
+    pop, extend = stack.pop, stack.extend
+    best = 0
+    for node in tree:
+        depth = pop()
+        if depth > best:
+            best = depth
+        arity = node.arity
+        if arity:
+            extend([depth + 1] * arity)
+    return best
 
 
 def cxSubtree(tree1, tree2, pset):  # noqa: N802 - DEAP's naming
@@ -45,8 +97,16 @@ def cxSubtree(tree1, tree2, pset):  # noqa: N802 - DEAP's naming
 
 def _positions_by_type(tree):
     positions = {}
-    for index, node in enumerate(tree[1:], 1):  # never the RETURN root
-        positions.setdefault(node.ret, []).append(index)
+    for index, node in enumerate(tree):
+        ret = node.ret
+        if ret in positions:
+            positions[ret].append(index)
+        else:
+            positions[ret] = [index]
+    root = positions[tree[0].ret]  # never the RETURN root
+    del root[0]
+    if not root:
+        del positions[tree[0].ret]
     return positions
 
 
@@ -87,9 +147,33 @@ def _is_value(node):
 def limit(rules):
     """Return DEAP decorators that keep a variation's parents when it breaks ``rules``' limits.
 
-    Use as ``toolbox.decorate("mate", *limit(rules))``.
+    Use as ``toolbox.decorate("mate", *limit(rules))``. The one decorator
+    returned does what ``gp.staticLimit(key=len, max_value=rules.max_nodes)``
+    then ``gp.staticLimit(key=height, max_value=rules.max_height)`` (stacked in
+    that order by ``toolbox.decorate``) do, with the same draws from the global
+    ``random``: a child over the size limit becomes a random copy of a parent as
+    it was before the variation, then a child over the height limit does; but
+    the parents are copied once (with :func:`clone`) instead of deep-copied
+    twice, and each child's height is computed once, only when needed.
     """
-    return (
-        gp.staticLimit(key=len, max_value=rules.max_nodes),
-        gp.staticLimit(key=operator.attrgetter("height"), max_value=rules.max_height),
-    )
+    max_nodes, max_height = rules.max_nodes, rules.max_height
+
+    def decorator(function):
+        @functools.wraps(function)
+        def wrapper(*args, **kwargs):
+            kept = [clone(ind) for ind in args]  # as the size check's copies
+            children = list(function(*args, **kwargs))
+            replaced = False
+            for i, child in enumerate(children):
+                if len(child) > max_nodes:
+                    children[i] = random.choice(kept)
+                    replaced = True
+            kept_height = [clone(ind) for ind in kept] if replaced else kept
+            for i, child in enumerate(children):
+                if len(child) - 1 > max_height and height(child) > max_height:
+                    children[i] = random.choice(kept_height)
+            return children
+
+        return wrapper
+
+    return (decorator,)

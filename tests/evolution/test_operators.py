@@ -1,3 +1,4 @@
+import functools
 import random
 
 import pytest
@@ -89,3 +90,69 @@ def test_mut_parameter_changes_one_value_in_range():
         kinds = [(n.ret, n.arity) for n in tree]
         assert kinds == [(n.ret, n.arity) for n in parse_program(line, pset)]
     assert changed > 100
+
+
+def test_clone_is_deepcopy_of_a_tree_and_shares_nothing_mutable():
+    import copy
+
+    import numpy as np
+
+    from soldier_deap.scores import Tally
+
+    toolbox = make_toolbox(GPConfig(), get_arena("paper"))
+    random.seed(5)
+    ind = toolbox.individual()
+    ind.fitness.values = (1.0, 0.25)
+    ind.tally = Tally(n=3, found=1)
+    ind.cases = np.array([1, 0, 2], dtype=np.int8)
+    fast, slow = operators.clone(ind), copy.deepcopy(ind)
+    for twin in (fast, slow):
+        assert type(twin) is type(ind) and list(twin) == list(ind)
+        assert twin.fitness.values == (1.0, 0.25) and twin.fitness is not ind.fitness
+        assert twin.tally == ind.tally and np.array_equal(twin.cases, ind.cases)
+        assert twin.cases is not ind.cases
+    fast[len(fast) - 1] = sets.constant(toolbox.pset, 7.5)  # a leaf of ADF4's body
+    del fast.fitness.values
+    assert list(ind) == list(slow) and ind.fitness.values == (1.0, 0.25)
+    genes = [ind, ind]
+    assert operators.clone(genes) == genes and operators.clone(genes)[0] is not ind
+
+
+@pytest.mark.parametrize("set_name", ["stack", "typed"])
+def test_limit_draws_and_keeps_exactly_as_deaps_two_static_limits(set_name):
+    import operator
+
+    rules = Rules(max_nodes=60, max_height=7)
+    toolbox = make_toolbox(GPConfig(set_name=set_name, init_max=5), get_arena("paper"), rules)
+    mate = functools.partial(operators.cxSubtree, pset=toolbox.pset)
+    deap_mate = gp.staticLimit(key=len, max_value=rules.max_nodes)(mate)
+    deap_mate = gp.staticLimit(key=operator.attrgetter("height"), max_value=rules.max_height)(
+        deap_mate
+    )
+    (ours,) = operators.limit(rules)
+    ours = ours(mate)
+    random.seed(11)
+    population = toolbox.population(n=30)
+    kept = 0
+    for step in range(300):
+        a, b = random.sample(range(len(population)), 2)
+        state = random.getstate()
+        left = deap_mate(toolbox.clone(population[a]), toolbox.clone(population[b]))
+        after = random.getstate()
+        random.setstate(state)
+        right = ours(toolbox.clone(population[a]), toolbox.clone(population[b]))
+        assert random.getstate() == after, step
+        assert [str(t) for t in left] == [str(t) for t in right], step
+        kept += sum(str(t) in (str(population[a]), str(population[b])) for t in right)
+        for t in right:
+            assert len(t) <= rules.max_nodes and operators.height(t) == t.height <= rules.max_height
+        population[a], population[b] = right
+    assert kept > 0  # the limits did act
+
+
+def test_positions_by_type_never_offers_the_root():
+    pset = sets.make_stack_set()
+    tree = parse_program("RETURN(SHOOT, 0.0, 0.0, 0.0, ADD(1.0, 2.0))", pset)
+    positions = operators._positions_by_type(tree)
+    assert sets.Program not in positions
+    assert sorted(i for v in positions.values() for i in v) == list(range(1, len(tree)))
