@@ -143,9 +143,23 @@ def contextual_class(fitness):
 
 
 def make_cgp_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
-    """Return a ``deap.base.Toolbox`` for a contextual GP run (see the module docstring)."""
-    gp_toolbox = make_toolbox(config.gp, arena, rules, seed)
+    """Return a ``deap.base.Toolbox`` for a contextual GP run (see the module docstring).
+
+    ``arena`` may be a list of arenas (training on several maps); labelled
+    contexts (rooms) then need the same labels on every map.
+    """
+    arenas = list(arena) if isinstance(arena, (list, tuple)) else [arena]
+    arena = arenas[0]
+    gp_toolbox = make_toolbox(config.gp, arenas, rules, seed)
     pset, spec = gp_toolbox.pset, config.spec
+    if not spec.has_points:
+        for other in arenas[1:]:
+            if spec.labels(other) != spec.labels(arena):
+                raise ValueError(
+                    f"context {config.context!r} has genes {spec.labels(arena)} on map"
+                    f" {arena.map.name!r} but {spec.labels(other)} on {other.map.name!r}:"
+                    " train such a behaviour on one map"
+                )
     individual = contextual_class(config.fitness)
     count = config.genes if spec.has_points else len(spec.labels(arena))
     toolbox = base.Toolbox()
@@ -154,7 +168,7 @@ def make_cgp_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     toolbox.spec = EvalSpec.make(
         config.set_name,
         config.fitness,
-        arena,
+        arenas,
         rules,
         seed,
         config.gp.battles,

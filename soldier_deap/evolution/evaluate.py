@@ -43,13 +43,27 @@ class EvalSpec:
     engine: str = "fast"
     context: str | None = None  # ContextSpec.to_text() of contextual individuals
     cases: bool = False  # also keep each battle's score (lexicase selection needs them)
+    more_maps: tuple = ()  # (name, text) of further training maps: battles spread over all
 
     @classmethod
     def make(
         cls, set_name, fitness, arena, rules, seed, battles, engine="fast", context=None,
         cases=False,
     ):  # fmt: skip
-        """Build a spec from live objects (an ``Arena`` and a ``Rules``)."""
+        """Build a spec from live objects (an ``Arena`` and a ``Rules``).
+
+        ``arena`` may be a list of arenas: the battles of an evaluation are
+        then spread evenly over their maps (:func:`map_shares`).
+        """
+        arenas = list(arena) if isinstance(arena, (list, tuple)) else [arena]
+        if not arenas:
+            raise ValueError("an evaluation needs at least one map")
+        arena, more = arenas[0], tuple((a.map.name, a.map.text) for a in arenas[1:])
+        if battles < len(arenas):
+            raise ValueError(
+                f"battles per evaluation ({battles}) must be at least the number of maps"
+                f" ({len(arenas)})"
+            )
         scores.get_fitness(fitness)  # fail early on an unknown name
         if engine not in ("fast", "reference"):
             raise ValueError(f"engine must be 'fast' or 'reference', got {engine!r}")
@@ -66,6 +80,7 @@ class EvalSpec:
             engine,
             None if context is None else context.to_text(),
             bool(cases),
+            more,
         )
 
     def first_battle(self, generation):
@@ -88,6 +103,26 @@ def _context(spec):
     pset = sets.get_pset(spec.set_name, rules)
     arena = get_arena(parse_map(spec.map_text, name=spec.map_name, source=spec.map_name))
     return rules, pset, arena
+
+
+@lru_cache(maxsize=8)
+def _more_arenas(more_maps):
+    return [get_arena(parse_map(text, name=name, source=name)) for name, text in more_maps]
+
+
+def map_shares(battles, maps):
+    """``[(offset, count), ...]``: how ``battles`` battles spread over ``maps`` maps.
+
+    Map ``k`` plays the ``count`` battles from ``offset`` on (contiguous blocks
+    of near-equal size, the first maps one more when they do not divide).
+    """
+    size, extra = divmod(battles, maps)
+    out, start = [], 0
+    for k in range(maps):
+        count = size + (1 if k < extra else 0)
+        out.append((start, count))
+        start += count
+    return out
 
 
 def _behaviours(individuals, spec, arena, rules):
@@ -124,12 +159,29 @@ def evaluations_of(individuals, spec, generation, first_battle=None):
 def _outcomes_of(individuals, spec, generation, first_battle=None):
     rules, pset, arena = _context(spec)
     first = spec.first_battle(generation) if first_battle is None else first_battle
+    if not spec.more_maps:
+        return _outcomes_on(individuals, spec, arena, rules, pset, first, spec.battles)
+    from soldier_deap.records import Outcomes
+
+    arenas = [arena, *_more_arenas(spec.more_maps)]
+    parts = [
+        _outcomes_on(individuals, spec, a, rules, pset, first + offset, count)
+        for a, (offset, count) in zip(arenas, map_shares(spec.battles, len(arenas)), strict=True)
+    ]
+    return [
+        (Outcomes.concatenate([part[i][0] for part in parts]), rules)
+        for i in range(len(individuals))
+    ]
+
+
+def _outcomes_on(individuals, spec, arena, rules, pset, first, count):
+    """``(outcomes, rules)`` of each individual on battles ``first .. first + count - 1``."""
     trees, selectors = _behaviours(individuals, spec, arena, rules)
     if spec.engine == "reference":
         from soldier_deap.engine.reference import play_reference
         from soldier_deap.records import Outcomes
 
-        battles = range(first, first + spec.battles)
+        battles = range(first, first + count)
         return [
             (
                 Outcomes.from_records(
@@ -146,7 +198,7 @@ def _outcomes_of(individuals, spec, generation, first_battle=None):
         arena,
         rules,
         spec.seed,
-        spec.battles,
+        count,
         pset=pset,
         selectors=selectors,
         first_battle=first,
