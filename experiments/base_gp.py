@@ -5,34 +5,34 @@ half the ``--minutes`` budget. Run as ``python experiments/base_gp.py`` or
 ``python -m scoop experiments/base_gp.py``.
 """
 
-import argparse
 import os
-import sys
 
-from soldier_deap.evolution.checkpoint import CheckpointError
+from soldier_deap.argtypes import OneLineParser
+from soldier_deap.cli import report_errors
+from soldier_deap.evolution.folders import add_folder_arguments
+from soldier_deap.evolution.parallel import exit_status
 from soldier_deap.evolution.run import add_run_arguments, run
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__)
-    add_run_arguments(parser, set_name="plain", fitness="points")
-    args = parser.parse_args(argv)
+    parser = OneLineParser(description=__doc__)
+    add_folder_arguments(add_run_arguments(parser, set_name="plain", fitness="points"))
+    return report_errors(lambda: _phases(parser.parse_args(argv)), parser.prog)
+
+
+def _phases(args):
     out = args.out or os.path.join("runs", f"base_gp-{args.seed}")
     if args.minutes:
         args.minutes /= 2
-    try:
-        for fitness in ("points", "staged"):
-            args.fitness, args.out = fitness, os.path.join(out, fitness)
-            print(f"== base GP, {fitness} fitness -> {args.out}", flush=True)
-            run(args)
-            args.resume = None
-    except CheckpointError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
+    for fitness in ("points", "staged"):
+        args.fitness, args.out = fitness, os.path.join(out, fitness)
+        print(f"== base GP, {fitness} fitness -> {args.out}", flush=True)
+        if run(args).get("interrupted"):
+            return 130
+        args.resume = None
     return 0
 
 
 if __name__ == "__main__":
-    status = main()
-    if status:  # a plain exit: SCOOP reports SystemExit(0) as an error
-        sys.exit(status)
+    # SCOOP drops the status and prints SystemExit as a traceback: parallel.exit_status
+    exit_status(main())

@@ -6,8 +6,7 @@ Stack set, staged fitness. Run as `python experiments/cgp_spatial.py` or distrib
 `python -m scoop experiments/cgp_spatial.py`; `--resume OUT/checkpoint.json` continues a run.
 """
 
-import sys
-
+from soldier_deap.evolution.parallel import exit_status
 from soldier_deap.evolution.run import main
 
 if __name__ == "__main__":
@@ -17,5 +16,5 @@ if __name__ == "__main__":
         context="rooms",
         evolve_contexts=False,
     )
-    if status:  # a plain exit: SCOOP reports SystemExit(0) as an error
-        sys.exit(status)
+    # SCOOP drops the status and prints SystemExit as a traceback: parallel.exit_status
+    exit_status(status)

@@ -6,11 +6,10 @@ Search settings come from ``--preset`` (default ``strong``, the study's best;
 Run as `python experiments/stack_gp.py` or distributed as `python -m scoop experiments/stack_gp.py`.
 """
 
-import sys
-
+from soldier_deap.evolution.parallel import exit_status
 from soldier_deap.evolution.run import main
 
 if __name__ == "__main__":
     status = main(set_name="stack", description=__doc__)
-    if status:  # a plain exit: SCOOP reports SystemExit(0) as an error
-        sys.exit(status)
+    # SCOOP drops the status and prints SystemExit as a traceback: parallel.exit_status
+    exit_status(status)

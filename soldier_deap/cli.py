@@ -6,14 +6,21 @@ battles of one behaviour (on battle indices no evolution run trains on,
 with their 95% Wilson intervals.
 """
 
-import argparse
 import json
 import os
 import sys
 
 from soldier_deap import rng, scores
 from soldier_deap.arena import DEFAULT_MAP, MapError, get_arena, load_map, shipped_maps
-from soldier_deap.argtypes import non_negative_int, positive_int
+from soldier_deap.argtypes import (
+    MAX_SHOW_BATTLES,
+    MAX_TEST_BATTLES,
+    OneLineParser,
+    bounded_int,
+    delay,
+)
+from soldier_deap.argtypes import seed as seed_type
+from soldier_deap.atomic import os_error_message
 from soldier_deap.programs.files import BehaviourFileError, example_names, load_behaviour
 from soldier_deap.programs.parse import ProgramSyntaxError
 from soldier_deap.records import Outcomes
@@ -107,7 +114,7 @@ def _cmd_evolve(args):
 
     result = run(args)
     print(f"best program saved in {result.get('best_file')}; run folder {result['folder']}")
-    return 0
+    return 130 if result.get("interrupted") else 0
 
 
 def _cmd_show(args):
@@ -316,7 +323,7 @@ def _cmd_replay(args):
 
 def build_parser():
     """Return the ``argparse`` parser of the ``soldier-deap`` command."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="soldier-deap", description="Evolve and test close-combat soldier behaviours."
     )
     sub = parser.add_subparsers(dest="command", required=True)
@@ -326,8 +333,10 @@ def build_parser():
         "program", help=f"behaviour file, or a shipped example: {', '.join(example_names())}"
     )
     test.add_argument("--map", default=DEFAULT_MAP, help="shipped map name or map file")
-    test.add_argument("--battles", type=positive_int, default=DEFAULT_TEST_BATTLES)
-    test.add_argument("--seed", type=non_negative_int, default=0)
+    test.add_argument(
+        "--battles", type=bounded_int(1, MAX_TEST_BATTLES), default=DEFAULT_TEST_BATTLES
+    )
+    test.add_argument("--seed", type=seed_type, default=0)
     test.add_argument("--engine", choices=("fast", "reference"), default="fast")
     test.add_argument("--json", action="store_true", help="print one JSON object")
     test.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -343,14 +352,19 @@ def build_parser():
     from soldier_deap.evolution.run import add_run_arguments
 
     add_run_arguments(evolve)
+    from soldier_deap.evolution.folders import add_folder_arguments
+
+    add_folder_arguments(evolve)
     evolve.set_defaults(run=_cmd_evolve)
 
     show = sub.add_parser("show", help="print a behaviour, its listing, introns, tree picture")
     show.add_argument("program")
     show.add_argument("--listing", action="store_true", help="an indented, readable listing")
-    show.add_argument("--battles", type=non_negative_int, default=0, help="hit counts over N")
+    show.add_argument(
+        "--battles", type=bounded_int(0, MAX_SHOW_BATTLES), default=0, help="hit counts over N"
+    )
     show.add_argument("--map", default=DEFAULT_MAP)
-    show.add_argument("--seed", type=non_negative_int, default=0)
+    show.add_argument("--seed", type=seed_type, default=0)
     show.add_argument("--introns", action="store_true", help="nodes never evaluated")
     show.add_argument("--tree", metavar="PNG", help="draw the tree, shaded by hit counts")
     show.add_argument("--simplify", metavar="FILE", help="write it without its introns")
@@ -360,8 +374,10 @@ def build_parser():
     plot.add_argument("source", help="a run's log.jsonl or folder, or a contextual behaviour")
     plot.add_argument("--out", required=True, metavar="PNG")
     plot.add_argument("--map", default=DEFAULT_MAP)
-    plot.add_argument("--seed", type=non_negative_int, default=0)
-    plot.add_argument("--battles", type=positive_int, default=500, help="for gene usage")
+    plot.add_argument("--seed", type=seed_type, default=0)
+    plot.add_argument(
+        "--battles", type=bounded_int(1, MAX_SHOW_BATTLES), default=500, help="for gene usage"
+    )
     plot.set_defaults(run=_cmd_plot)
 
     replay = sub.add_parser(
@@ -369,10 +385,10 @@ def build_parser():
     )
     replay.add_argument("behaviour", help="behaviour file, or a shipped example")
     replay.add_argument("--map", default=DEFAULT_MAP, help="shipped map name or map file")
-    replay.add_argument("--seed", type=non_negative_int, default=0)
+    replay.add_argument("--seed", type=seed_type, default=0)
     which = replay.add_mutually_exclusive_group()
     which.add_argument(
-        "--battle", type=non_negative_int, help="battle index (default: the first test battle)"
+        "--battle", type=seed_type, help="battle index, below 2**64 (default: the first test one)"
     )
     which.add_argument(
         "--pick",
@@ -382,26 +398,57 @@ def build_parser():
     replay.add_argument("--out", help="FILE.gif (every step) or FILE.png (a strip of --steps)")
     replay.add_argument("--steps", help="the PNG strip's steps, e.g. 0,5,10 (default: 8 spread)")
     replay.add_argument("--ascii", action="store_true", help="print the steps as ASCII frames")
-    replay.add_argument("--delay", type=float, help="seconds between ASCII frames (0.25)")
+    replay.add_argument("--delay", type=delay, help="seconds between ASCII frames (0.25)")
     replay.add_argument("--log", help="write the battle log, JSON Lines, to this file")
     replay.set_defaults(run=_cmd_replay)
     return parser
 
 
+USER_ERRORS = (MapError, ProgramSyntaxError, BehaviourFileError, ValueError, OSError)
+"""What a user's input can cause: each is reported in one line, never a traceback.
+(Checkpoint, folder, option and file errors are ``ValueError`` subclasses.)"""
+
+
+def report_errors(call, prog="soldier-deap"):
+    """Return ``call()``'s exit status, or report a user's error in one line on stderr.
+
+    2 for bad input (a file, a value, an option: the message names it; also
+    ``argparse``'s usage errors, whose ``SystemExit`` is turned into a status
+    so that SCOOP does not print it as a traceback), 130 for Ctrl-C (as
+    shells give a process that SIGINT ended).
+    """
+    try:
+        return call()
+    except SystemExit as done:  # argparse: --help (0) or a usage error (2), already printed
+        code = done.code
+        return code if isinstance(code, int) else (0 if code is None else 2)
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
+    except OSError as error:  # a folder for a file, a read-only folder, a full disk...
+        print(f"{prog}: error: {_one_line(os_error_message(error))}", file=sys.stderr)
+        return 2
+    except USER_ERRORS as error:
+        print(f"{prog}: error: {_one_line(str(error))}", file=sys.stderr)
+        return 2
+    except (OverflowError, MemoryError, RecursionError) as error:
+        # a value too large for what it asks (the options' bounds should catch it first)
+        print(f"{prog}: error: {type(error).__name__}: {_one_line(str(error))}", file=sys.stderr)
+        return 2
+
+
+def _one_line(text):
+    return " ".join(part.strip() for part in str(text).splitlines()) or "(no message)"
+
+
 def main(argv=None):
     """Run the command line; return the exit status (2 for bad input, named in the message)."""
-    args = build_parser().parse_args(argv)
-    try:
-        return args.run(args)
-    except (MapError, ProgramSyntaxError, BehaviourFileError, FileNotFoundError) as error:
-        print(f"soldier-deap: error: {error}", file=sys.stderr)
-        return 2
-    except ValueError as error:  # checkpoints and settings: the message names the value
-        print(f"soldier-deap: error: {error}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("soldier-deap: interrupted", file=sys.stderr)
-        return 130
+    parser = build_parser()
+    return report_errors(lambda: _dispatch(parser.parse_args(argv)))
+
+
+def _dispatch(args):
+    return args.run(args)
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..atomic import InputFileError, read_input
 from ..codes import DX, DY, FLOOR, SIZE, WALL
 
 DEFAULT_MAP = "paper"
@@ -312,8 +313,10 @@ def load_map(name_or_path):
             raise MapError(f"unknown map {text!r}: not a shipped map ({known}) nor a file", text)
     path = Path(text)
     try:
-        data = path.read_bytes()
+        data = read_input(path, "map file", limit=2**20)
     except FileNotFoundError:
         known = ", ".join(shipped_maps())
         raise FileNotFoundError(f"map file not found: {text!r} (shipped maps: {known})") from None
+    except InputFileError as error:  # a folder, a FIFO, a device, no permission...
+        raise MapError(str(error).removeprefix(f"{text}: "), text) from None
     return _parse_cached(_decode(data, text), path.stem, text)

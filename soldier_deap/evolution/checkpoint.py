@@ -14,7 +14,14 @@ import os
 from deap import tools
 
 from soldier_deap import scores
-from soldier_deap.atomic import write_text
+from soldier_deap.atomic import (
+    InputFileError,
+    dumps,
+    from_strict_json,
+    read_input,
+    to_strict_json,
+    write_text,
+)
 from soldier_deap.evolution.algorithms import RunState, logbook_entries, new_logbook
 from soldier_deap.genes import Gene
 from soldier_deap.programs.parse import ProgramSyntaxError, parse_program
@@ -75,12 +82,13 @@ def state_to_json(state, meta):
         "random_state": [version, list(internal), gauss],
         "extra": state.extra,
     }
+    body = to_strict_json(body)  # an overflowed fitness is "Infinity", not Infinity
     return {**body, "digest": _digest(body)}
 
 
 def save_checkpoint(path, state, meta):
     """Write ``state`` to ``path`` atomically (temporary file, fsync, rename)."""
-    write_text(path, json.dumps(state_to_json(state, meta)), fsync=True)
+    write_text(path, dumps(state_to_json(state, meta)), fsync=True)
 
 
 def read_checkpoint(path):
@@ -90,11 +98,12 @@ def read_checkpoint(path):
     """
     path = os.fspath(path)
     try:
-        with open(path, encoding="utf-8") as handle:
-            data = json.load(handle)
+        data = json.loads(read_input(path, "checkpoint", limit=2**31).decode("utf-8"))
     except FileNotFoundError:
         raise CheckpointError(f"{path}: no such checkpoint file") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as error:
+    except InputFileError as error:
+        raise CheckpointError(str(error)) from None
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as error:
         raise CheckpointError(f"{path}: not a checkpoint (damaged JSON: {error})") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a soldier-deap checkpoint (no format {FORMAT!r})")
@@ -105,7 +114,7 @@ def read_checkpoint(path):
     body = {k: v for k, v in data.items() if k != "digest"}
     if data.get("digest") != _digest(body):
         raise CheckpointError(f"{path}: checkpoint is damaged (its digest does not match)")
-    return data
+    return from_strict_json(data)
 
 
 def load_checkpoint(path, toolbox):
@@ -127,6 +136,7 @@ def load_checkpoint(path, toolbox):
         logbook = new_logbook()
         for entry in data["logbook"]:
             logbook.record(**entry)
+        logbook_entries(logbook)  # a malformed entry fails here, before any file is written
         version, internal, gauss = data["random_state"]
         state = RunState(
             data["generation"],
@@ -139,6 +149,31 @@ def load_checkpoint(path, toolbox):
         )
     except ProgramSyntaxError as error:
         raise CheckpointError(f"{path}: a program does not fit this run: {error}") from None
-    except (KeyError, TypeError, ValueError) as error:
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError) as error:
         raise CheckpointError(f"{path}: checkpoint content is malformed ({error!r})") from None
     return state, data["meta"]
+
+
+def check_same_run(path, old_meta, meta, ignore=("minutes",)):
+    """Refuse (:class:`CheckpointError` naming ``path``) a resume with other settings.
+
+    ``old_meta`` is the checkpoint's, ``meta`` this session's. A map whose
+    content changed (``map_digest``) is named as such; a setting the
+    checkpoint predates (absent from it) was then at its default. Keys in
+    ``ignore`` (the time budget) may change between sessions.
+    """
+    if not isinstance(old_meta, dict):
+        raise CheckpointError(f"{path}: checkpoint content is malformed (meta is not an object)")
+    old_map, new_map = old_meta.get("map_digest"), meta.get("map_digest")
+    if old_map is not None and new_map is not None and old_map != new_map:
+        raise CheckpointError(
+            f"{path}: the map {meta.get('map')!r} is not the one the run started on"
+            f" (its content changed: digest {new_map[:12]}, the checkpoint's {old_map[:12]})"
+        )
+    differ = {
+        k: (old_meta[k], v)
+        for k, v in meta.items()
+        if k in old_meta and k not in ignore and old_meta[k] != v
+    }
+    if differ:
+        raise CheckpointError(f"{path}: checkpoint is of another run: {differ}")

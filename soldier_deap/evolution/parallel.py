@@ -66,3 +66,65 @@ def make_map(workers=1):
 def worker_init():
     """Make a SCOOP worker use one engine thread (called at the start of each task)."""
     _init_worker()
+
+
+def _scoop_siblings(parent):
+    """The process ids of the other SCOOP workers started by our ``scoop.launch`` parent."""
+    siblings = []
+    try:
+        entries = os.listdir("/proc")
+    except OSError:
+        return siblings
+    for entry in entries:
+        if not entry.isdigit() or int(entry) == os.getpid():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat", encoding="ascii", errors="replace") as handle:
+                fields = handle.read().rsplit(")", 1)[1].split()
+            with open(f"/proc/{entry}/cmdline", "rb") as handle:
+                command = handle.read()
+        except OSError:
+            continue
+        if int(fields[1]) == parent and b"scoop.bootstrap" in command:
+            siblings.append(int(entry))
+    return siblings
+
+
+def exit_status(status):
+    """End a script with exit ``status``, also under ``python -m scoop``.
+
+    Without SCOOP this is ``sys.exit(status)``. SCOOP's launcher reports
+    ``SystemExit`` as a traceback and exits 0 whatever the root's status
+    (its ``scoop.launch`` process waits for the root and drops the status),
+    so under SCOOP a status 0 returns quietly, and any other ends the other
+    local workers and that ``scoop.launch`` process (SIGTERM), which makes
+    the launcher exit non-zero (its own status, 241, not ``status``), then
+    ends this process with ``status``. Linux only (``/proc``); elsewhere SCOOP
+    exits 0 after the one-line message.
+    """
+    import signal
+    import sys
+
+    if not scoop_running():
+        sys.exit(status)
+    if not status:
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    parent = os.getppid()
+    try:
+        with open(f"/proc/{parent}/cmdline", "rb") as handle:
+            is_launch = b"scoop.launch" in handle.read()
+    except OSError:
+        is_launch = False
+    if is_launch:
+        for pid in _scoop_siblings(parent):
+            try:
+                os.kill(pid, signal.SIGTERM)
+            except OSError:
+                pass
+        try:
+            os.kill(parent, signal.SIGTERM)
+        except OSError:
+            pass
+    os._exit(status)

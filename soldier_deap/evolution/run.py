@@ -9,20 +9,25 @@ rates over generations).
 """
 
 import argparse
-import json
 import os
 import sys
 import time
 
 from soldier_deap import scores
 from soldier_deap.arena import DEFAULT_MAP, get_arena
-from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes
-from soldier_deap.atomic import write_json
-from soldier_deap.evolution import parallel
+from soldier_deap.argtypes import (
+    check_run_options,
+    non_negative_int,
+    one_line_errors,
+    positive_int,
+    positive_minutes,
+)
+from soldier_deap.atomic import dumps, write_json
+from soldier_deap.evolution import folders, parallel
 from soldier_deap.evolution.algorithms import describe, eaSoldier, new_state
 from soldier_deap.evolution.cgp import CGPConfig, cgp_extra_step, make_cgp_toolbox, tied_toolbox
 from soldier_deap.evolution.checkpoint import (
-    CheckpointError,
+    check_same_run,
     load_checkpoint,
     logbook_entries,
     save_checkpoint,
@@ -186,41 +191,50 @@ def _progress_line(record):
 def run(args, out=sys.stdout):
     """Run the GP described by parsed ``args``; return the result dict (also ``test.json``)."""
     config = _config(args)
+    check_run_options(args)
     arena = get_arena(args.map)
-    folder = args.out or os.path.join("runs", f"{config.set_name}-{config.fitness}-{args.seed}")
-    os.makedirs(folder, exist_ok=True)
-    checkpoint = os.path.join(folder, "checkpoint.json")
     if isinstance(config, CGPConfig):
         toolbox = make_cgp_toolbox(config, arena, DEFAULT_RULES, args.seed)
         extra_step = cgp_extra_step
     else:
         toolbox = make_toolbox(config, arena, DEFAULT_RULES, args.seed)
         extra_step = None
-    meta = _meta(args, config)
+    meta = {**_meta(args, config), "map_digest": folders.map_digest(arena.map)}
     if args.resume:
         state, old_meta = load_checkpoint(args.resume, toolbox)
-        # settings a checkpoint predates (absent from it) were then at their defaults
-        differ = {
-            k: (old_meta[k], v) for k, v in meta.items() if k in old_meta and old_meta[k] != v
-        }
-        if differ:
-            raise CheckpointError(f"{args.resume}: checkpoint is of another run: {differ}")
+        check_same_run(args.resume, old_meta, meta)
+        if args.minutes is None:  # the budget the run started with
+            args.minutes = old_meta.get("minutes")
     else:
         state = new_state(toolbox, args.population, args.seed)
+    meta["minutes"] = args.minutes  # the whole run's budget, kept for its resumes
+    # Only now, with the checkpoint read and checked, is anything written.
+    home = os.path.dirname(os.path.abspath(args.resume)) if args.resume else None
+    if args.out:
+        folder = args.out
+    elif home:
+        folder = os.path.dirname(args.resume) or "."
+    else:
+        base = os.path.join("runs", f"{config.set_name}-{config.fitness}-{args.seed}")
+        folder = folders.fresh_folder(base)
+    resuming = home is not None and os.path.realpath(folder) == os.path.realpath(home)
+    lock = folders.claim(folder, resuming, overwrite=getattr(args, "overwrite", False))
+    checkpoint = os.path.join(folder, "checkpoint.json")
     map_, workers, close = parallel.make_map(args.workers)
     toolbox.register("map", map_)
     chunks = 1 if workers == 1 else workers * 4
     log_path = os.path.join(folder, "log.jsonl")
     with open(log_path, "w", encoding="utf-8") as log:
         for entry in logbook_entries(state.logbook):
-            log.write(json.dumps(entry) + "\n")
-    deadline = time.monotonic() + 60 * args.minutes if args.minutes else None
+            log.write(dumps(entry) + "\n")
+    # --minutes is the whole run's budget: a resumed run has spent state.elapsed of it
+    deadline = time.monotonic() + 60 * args.minutes - state.elapsed if args.minutes else None
 
     def on_generation(state, entry):
         if not args.quiet:
             print(_progress_line(entry), file=out, flush=True)
         with open(log_path, "a", encoding="utf-8") as log:
-            log.write(json.dumps(entry) + "\n")
+            log.write(dumps(entry) + "\n")
         if state.generation % args.checkpoint_every == 0:
             save_checkpoint(checkpoint, state, meta)
 
@@ -246,7 +260,10 @@ def run(args, out=sys.stdout):
     save_checkpoint(checkpoint, state, meta)
     if interrupted:
         print(f"interrupted: the run is saved in {checkpoint}; continue with --resume", file=out)
-    return finish(state, toolbox, arena, args, folder, out, interrupted)
+    result = finish(state, toolbox, arena, args, folder, out, interrupted)
+    folders.release(lock)
+    result["interrupted"] = interrupted
+    return result
 
 
 def warm_phase(state, toolbox, args, deadline, on_untie, **options):
@@ -375,10 +392,11 @@ def main(
     add_run_arguments(parser, set_name, fitness)
     if context is not None:
         add_cgp_arguments(parser, context, evolve_contexts)
-    args = parser.parse_args(argv)
-    try:
-        run(args)
-    except CheckpointError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
-    return 0
+    folders.add_folder_arguments(one_line_errors(parser))
+    from soldier_deap.cli import report_errors
+
+    def session():
+        args = parser.parse_args(argv)
+        return 130 if run(args).get("interrupted") else 0
+
+    return report_errors(session, parser.prog)

@@ -101,6 +101,18 @@ def _new_individual(individual, gene):
     return new
 
 
+SPECIALIZE_STARTS = ("random", "mutants")
+"""How :func:`specialize`'s candidates start (its ``start`` argument)."""
+
+
+def _holder(gene_list, point, spec, rules):
+    # The gene that a soldier measured at ``point`` runs today (the nearest point).
+    from soldier_deap import contexts
+
+    scales = contexts.space_scales(spec.space, rules)
+    return gene_list[contexts.nearest([g.point for g in gene_list], scales, point)]
+
+
 def specialize(
     individual,
     evaluate,
@@ -120,6 +132,7 @@ def specialize(
     init_min=2,
     init_max=6,
     rules=DEFAULT_RULES,
+    start="random",
 ):
     """Try to grow a new gene for ``individual`` by a competition of candidate genes.
 
@@ -144,6 +157,10 @@ def specialize(
         init_min: Least height of the initial random trees.
         init_max: Greatest height of the initial random trees.
         rules: The :class:`~soldier_deap.rules.Rules` (limits, space bounds).
+        start: How candidates start: ``"random"`` (the paper: random trees) or
+            ``"mutants"`` (each a mutant, by ``toolbox_mutate``, of the tree of
+            the gene that holds its sub-population's point today, so a new
+            gene starts as a variation of what the soldier already does there).
 
     Returns:
         ``(result, report)``. ``result`` is ``individual`` itself when no
@@ -163,16 +180,18 @@ def specialize(
         raise ValueError(
             "specialize needs subpopulations >= 1, size >= 2, patience >= 1, max_generations >= 0"
         )
+    if start not in SPECIALIZE_STARTS:
+        raise ValueError(f"unknown specialization start {start!r}; known: {SPECIALIZE_STARTS}")
     base = list(individual)
     population = []
     for _ in range(subpopulations):
         point = genes.random_point(spec, random, rules)
-        population.append(
-            [
-                _Candidate(genes.Gene(point, random_tree(pset, init_min, init_max, rules)))
-                for _ in range(size)
-            ]
-        )
+        if start == "mutants":
+            holder = _holder(base, point, spec, rules).tree
+            trees = [toolbox_mutate(copy.deepcopy(holder))[0] for _ in range(size)]
+        else:
+            trees = [random_tree(pset, init_min, init_max, rules) for _ in range(size)]
+        population.append([_Candidate(genes.Gene(point, tree)) for tree in trees])
     counts = {"evaluations": 0, "candidates": 0}
 
     def run(batch, prefix=()):

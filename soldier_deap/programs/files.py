@@ -27,14 +27,16 @@ from dataclasses import dataclass
 from importlib import resources
 
 from soldier_deap import contexts
-from soldier_deap.atomic import write_text
+from soldier_deap.atomic import InputFileError, read_input, write_text
 from soldier_deap.genes import ContextSpec, Gene
 from soldier_deap.programs import sets
 from soldier_deap.programs.parse import ProgramSyntaxError, parse_program
 from soldier_deap.rules import DEFAULT_RULES
 
-_SET_LINE = re.compile(r"#\s*set\s*:\s*(\S+)\s*$")
-_CONTEXT_LINE = re.compile(r"#\s*context\s*:\s*(.*?)\s*$")
+# a set or context line may end in a comment of its own: "# set: typed  # why"
+_SET_LINE = re.compile(r"#\s*set\s*:\s*([^\s#]+)\s*(?:#.*)?$")
+_SET_START = re.compile(r"#\s*set\s*:")
+_CONTEXT_LINE = re.compile(r"#\s*context\s*:\s*([^#]*?)\s*(?:#.*)?$")
 _GENE_LINE = re.compile(r"\s*gene\s+([^:]*):(.*)$")
 
 
@@ -108,7 +110,11 @@ def parse_behaviour(text, source="<behaviour>", set_name=None, rules=DEFAULT_RUL
     ``source`` and the line.
     """
     comments, programs, context, labels = [], [], None, []
-    for number, line in enumerate(text.splitlines(), 1):
+    text = text.removeprefix("\ufeff")  # a UTF-8 byte-order mark, as editors on Windows write
+    # Lines end at LF (or CRLF) only: str.splitlines() would also split at a vertical
+    # tab, NEL or U+2028, so the line numbers in messages would not be the editor's.
+    for number, line in enumerate(text.split("\n"), 1):
+        line = line.removesuffix("\r")
         stripped = line.strip()
         if not stripped:
             continue
@@ -122,6 +128,11 @@ def parse_behaviour(text, source="<behaviour>", set_name=None, rules=DEFAULT_RUL
                     context = ContextSpec.from_text(context_match.group(1))
                 except ValueError as error:
                     raise BehaviourFileError(f"{source}:{number}: {error}") from None
+            elif _SET_START.match(stripped):
+                raise BehaviourFileError(
+                    f"{source}:{number}: a set line is '# set: NAME' (plain, stack or typed),"
+                    f" found {stripped!r}"
+                )
             else:
                 comments.append(stripped[1:].strip())
             continue
@@ -224,13 +235,14 @@ def load_behaviour(path, set_name=None, rules=DEFAULT_RULES):
         text = resources.files("soldier_deap.examples").joinpath(f"{path}.txt").read_text()
         return parse_behaviour(text, f"example:{path}", set_name, rules)
     try:
-        with open(path, encoding="utf-8") as handle:
-            text = handle.read()
+        text = read_input(path, "behaviour file").decode("utf-8")
     except FileNotFoundError:
         examples = ", ".join(example_names())
         raise FileNotFoundError(
             f"no behaviour file {path!r} (shipped examples by name: {examples})"
         ) from None
+    except InputFileError as error:
+        raise BehaviourFileError(str(error)) from None
     except UnicodeDecodeError as error:
         raise BehaviourFileError(f"{path}: not a UTF-8 text file ({error})") from None
     return parse_behaviour(text, path, set_name, rules)

@@ -21,6 +21,16 @@ _TOKEN = re.compile(
     r"|(?P<bad>\S))"
 )
 _INTEGER = re.compile(r"[0-9]+")
+MAX_DIGITS = 40
+"""The most characters a number of a program may have: more is never a valid
+parameter nor a useful constant (Python's own limit, 4300 digits, would give an
+error naming neither the file nor the line)."""
+
+
+def _shown(text, most=24):
+    return text if len(text) <= most else f"{text[:most]}... ({len(text)} characters)"
+
+
 _FLOAT = re.compile(r"[+-]?(?:[0-9]+\.[0-9]*|\.[0-9]+|[0-9]+(?=[eE]))(?:[eE][+-]?[0-9]+)?")
 
 
@@ -166,6 +176,10 @@ class _Parser:
         return True
 
     def number(self, text, column, type_):
+        if len(text) > MAX_DIGITS:
+            raise ProgramSyntaxError(
+                f"number {_shown(text)} is longer than {MAX_DIGITS} characters", column
+            )
         if type_ in sets.PARAMETER_TYPES:
             if not _INTEGER.fullmatch(text):
                 raise ProgramSyntaxError(
@@ -279,13 +293,13 @@ def _fast_nodes(text, pset):
             if i < n and tokens[i] == "(":
                 return None
         elif expected in sets.PARAMETER_TYPES:
-            if not _INTEGER.fullmatch(token):
+            if len(token) > MAX_DIGITS or not _INTEGER.fullmatch(token):
                 return None
             node = parameters.get((expected, int(token)))
             if node is None:
                 return None
             nodes.append(node)
-        elif expected is sets.Number and _FLOAT.fullmatch(token):
+        elif expected is sets.Number and len(token) <= MAX_DIGITS and _FLOAT.fullmatch(token):
             value = float(token)
             if not math.isfinite(value):
                 return None

@@ -193,7 +193,7 @@ def test_ctrl_c_keeps_the_last_checkpoint_and_the_run_resumes(tmp_path):
         time.sleep(0.1)
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=120)
-    assert proc.returncode == 0
+    assert proc.returncode == 130  # interrupted, as shells report SIGINT
     assert "interrupted" in out
     stopped = read_checkpoint(checkpoint)
     assert 3 <= stopped["generation"] < 100000

@@ -149,3 +149,32 @@ def test_a_real_specialization_with_the_fast_engine():
         assert len(result) == 2 and evaluate([list(result)])[0] == report["best_fitness"]
     else:
         assert result is ind
+
+
+def test_candidates_can_start_as_mutants_of_the_gene_that_holds_their_point():
+    left = parse_program("RETURN(MOVE_LEFT, 0.0, 0.0, 0.0, 0.0)", PSET)
+    right = parse_program("RETURN(MOVE_RIGHT, 0.0, 0.0, 0.0, 0.0)", PSET)
+    ind = Individual([Gene([1.0, 10.0], left), Gene([19.0, 10.0], right)])
+    ind.fitness.values = (0.0,)
+    marked = []
+
+    def mark(tree):  # a "mutation" that keeps the tree and says whose it was
+        marked.append(str(tree))
+        return (tree,)
+
+    random.seed(8)
+    evaluate = Recorder(lambda genes: (0.0,))
+    specialize(ind, evaluate, PSET, XY, toolbox_mutate=mark, start="mutants", **TINY)
+    initial = evaluate.batches[0][1:]
+    assert len(initial) == TINY["subpopulations"] * TINY["size"]
+    for genes in initial:
+        new = genes[-1]
+        holder = str(left) if new.point[0] - 1.0 <= 19.0 - new.point[0] else str(right)
+        assert str(new.tree) == holder  # the candidate starts from its point's holder
+    assert marked[: len(initial)] == [str(g[-1].tree) for g in initial]
+    random.seed(8)
+    evaluate = Recorder(lambda genes: (0.0,))
+    specialize(ind, evaluate, PSET, XY, toolbox_mutate=mark, start="random", **TINY)
+    assert any(str(g[-1].tree) not in (str(left), str(right)) for g in evaluate.batches[0][1:])
+    with pytest.raises(ValueError, match="unknown specialization start 'copy'"):
+        specialize(ind, evaluate, PSET, XY, toolbox_mutate=mark, start="copy", **TINY)
