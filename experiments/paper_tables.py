@@ -37,6 +37,7 @@ from soldier_deap.atomic import write_json
 from soldier_deap.cli import DEFAULT_TEST_BATTLES, test_behaviour
 from soldier_deap.evolution import parallel
 from soldier_deap.evolution.checkpoint import CheckpointError, read_checkpoint
+from soldier_deap.evolution.presets import PRESETS
 from soldier_deap.evolution.run import add_cgp_arguments, add_run_arguments, run
 from soldier_deap.programs.files import BehaviourFileError, load_behaviour
 from soldier_deap.reproduce import techniques
@@ -59,6 +60,8 @@ def parse_args(argv=None):
     parser.add_argument("--generations", type=positive_int, default=None, help="per run")
     parser.add_argument("--population", type=positive_int, default=1000)
     parser.add_argument("--battles", type=positive_int, default=120, help="per evaluation")
+    parser.add_argument("--preset", default="paper", choices=sorted(PRESETS),
+                        help="search settings of every run (the paper's by default)")  # fmt: skip
     parser.add_argument("--seed", type=non_negative_int, default=0, help="base of the seeds")
     parser.add_argument("--map", default=DEFAULT_MAP, help="the training map")
     parser.add_argument("--maps", nargs="+", default=None, help="test maps (default: shipped)")
@@ -83,7 +86,9 @@ def technique_args(name, argv):
     """Parse ``argv`` the way technique ``name``'s experiment script would."""
     technique = TECHNIQUES[name]
     parser = argparse.ArgumentParser(prog=technique.script)
-    add_run_arguments(parser, technique.set_name, technique.fitness)
+    # a staged technique takes its preset's fitness (the paper's staged, or staged-wins)
+    fitness = None if technique.fitness == "staged" else technique.fitness
+    add_run_arguments(parser, technique.set_name, fitness)
     if technique.context is not None:
         add_cgp_arguments(parser, technique.context, technique.evolve_contexts)
     return parser.parse_args(argv)
@@ -119,8 +124,7 @@ def budget_argv(args, checkpoint):
         data = read_checkpoint(checkpoint)
         if minutes and minutes - data["elapsed"] / 60 <= 0:  # its time is spent: test it
             return ["--generations", str(max(1, data["generation"])), "--resume", checkpoint]
-        if minutes:
-            minutes -= data["elapsed"] / 60
+    # --minutes is the whole run's budget: a resumed run counts the time it has spent
     argv = ["--minutes", f"{minutes:.6g}"] if minutes else []
     argv += ["--generations", str(generations)] if generations else []
     return argv + (["--resume", checkpoint] if checkpoint else [])
@@ -148,7 +152,8 @@ def ensure_run(name, number, args, command):
         os.makedirs(folder, exist_ok=True)
         checkpoint = os.path.join(folder, "checkpoint.json")
         checkpoint = checkpoint if os.path.exists(checkpoint) else None
-        argv = ["--population", str(args.population), "--battles", str(args.battles),
+        argv = ["--preset", args.preset,
+                "--population", str(args.population), "--battles", str(args.battles),
                 "--seed", str(seed), "--map", args.map, "--out", folder,
                 "--test-battles", str(args.test_battles), "--test-seed", str(args.test_seed),
                 "--workers", str(args.workers),

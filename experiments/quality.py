@@ -21,11 +21,15 @@ import shlex
 import sys
 import time
 
+from soldier_deap import scores
+from soldier_deap.arena import get_arena, shipped_maps
 from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes
 from soldier_deap.atomic import write_json
+from soldier_deap.cli import test_behaviour
 from soldier_deap.evolution import parallel
-from soldier_deap.evolution.checkpoint import CheckpointError, read_checkpoint
+from soldier_deap.evolution.checkpoint import CheckpointError
 from soldier_deap.evolution.run import add_run_arguments, run
+from soldier_deap.programs.files import BehaviourFileError, load_behaviour
 from soldier_deap.reproduce import study, techniques
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -44,6 +48,8 @@ def parse_args(argv=None):
     parser.add_argument("--population", type=positive_int, default=500)
     parser.add_argument("--generations", type=positive_int, default=100, help="per run")
     parser.add_argument("--minutes", type=positive_minutes, default=None, help="per run")
+    parser.add_argument("--battles", type=positive_int, default=None,
+                        help="per evaluation (default: the configuration's preset)")  # fmt: skip
     parser.add_argument("--set", dest="set_name", default="stack", help="primitive set")
     parser.add_argument("--map", default="paper", help="the training map")
     parser.add_argument("--test-battles", type=positive_int, default=400_000)
@@ -65,11 +71,10 @@ def run_args(name, seed, args, checkpoint):
             str(args.population), "--generations", str(args.generations), "--seed", str(seed),
             "--map", args.map, "--out", folder, "--test-battles", str(args.test_battles),
             "--workers", str(args.workers), *(["--quiet"] if args.quiet else [])]  # fmt: skip
-    if args.minutes:
-        minutes = args.minutes
-        if checkpoint:
-            minutes -= read_checkpoint(checkpoint)["elapsed"] / 60
-        argv += ["--minutes", f"{max(minutes, 1e-3):.6g}"]
+    if args.battles:
+        argv += ["--battles", str(args.battles)]
+    if args.minutes:  # the whole run's budget: a resumed run counts what it has spent
+        argv += ["--minutes", f"{args.minutes:.6g}"]
     if checkpoint:
         argv += ["--resume", checkpoint]
     parser = argparse.ArgumentParser(prog="stack_gp.py")
@@ -91,7 +96,7 @@ def ensure_run(name, seed, args, command):
     record = techniques.read_json(record_path) or {"config": name, "seed": seed, "sessions": []}
     record["options"] = study.CONFIGS[name][1]
     record["budget"] = {"population": args.population, "generations": args.generations,
-                        "minutes": args.minutes}  # fmt: skip
+                        "minutes": args.minutes, "battles": args.battles}  # fmt: skip
     session = {"start": techniques.now(), "argv": argv, "command": command}
     record["sessions"].append(session)
     write_json(record_path, record)
@@ -106,6 +111,27 @@ def ensure_run(name, seed, args, command):
     if "test" not in result:  # run.py caught a Ctrl-C and saved the checkpoint
         raise KeyboardInterrupt
     return True
+
+
+def generalize(name, seed, args):
+    """Test the run's champion on every shipped map (``generalization.json``); return it."""
+    folder = study.run_folder(args.out, name, seed)
+    path = os.path.join(folder, "generalization.json")
+    data = techniques.read_json(path) or {}
+    if data.get("battles") != args.test_battles:
+        data = {"battles": args.test_battles, "test_seed": 0, "maps": {}}
+    todo = [m for m in shipped_maps() if m not in data["maps"]]
+    if not todo or not os.path.exists(os.path.join(folder, "test.json")):
+        return data
+    behaviour = load_behaviour(os.path.join(folder, "best.txt"))
+    for map_name in todo:
+        try:
+            t = test_behaviour(behaviour, get_arena(map_name), args.test_battles, 0, bar=False)
+            data["maps"][map_name] = {"applicable": True, "test": scores.summary(t)}
+        except BehaviourFileError as error:
+            data["maps"][map_name] = {"applicable": False, "reason": str(error)}
+        write_json(path, data)
+    return data
 
 
 def budget_text(args):
@@ -128,6 +154,7 @@ def main(argv=None):
             for seed in args.seeds:  # every configuration's first seed first
                 for name in args.configs:
                     ensure_run(name, seed, args, command)
+                    generalize(name, seed, args)
         except KeyboardInterrupt:
             print("interrupted: run the same command again to continue", file=sys.stderr)
             status = 130

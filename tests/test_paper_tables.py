@@ -188,15 +188,16 @@ def test_the_default_budget():
     assert paper_tables.parse_args(["--generations", "30"]).minutes is None
 
 
-def test_a_resumed_run_gets_what_is_left_of_its_minutes(monkeypatch):
+def test_a_resumed_run_keeps_its_whole_budget_of_minutes(monkeypatch):
+    # --minutes is a run's whole budget; the run counts the time its checkpoint has spent
     args = paper_tables.parse_args([])
     assert paper_tables.budget_argv(args, None) == ["--minutes", "4"]
     monkeypatch.setattr(paper_tables, "read_checkpoint", lambda path: state)
     state = {"generation": 7, "elapsed": 60.0}
-    assert paper_tables.budget_argv(args, "c.json") == ["--minutes", "3", "--resume", "c.json"]
+    assert paper_tables.budget_argv(args, "c.json") == ["--minutes", "4", "--resume", "c.json"]
     state = {"generation": 7, "elapsed": 300.0}  # spent: no new generation, only the tests
     assert paper_tables.budget_argv(args, "c.json") == ["--generations", "7", "--resume", "c.json"]
     both = paper_tables.parse_args(["--minutes", "10", "--generations", "50"])
     assert paper_tables.budget_argv(both, "c.json") == [
-        "--minutes", "5", "--generations", "50", "--resume", "c.json",
+        "--minutes", "10", "--generations", "50", "--resume", "c.json",
     ]  # fmt: skip

@@ -85,9 +85,10 @@ def load_study(out, names):
             study = read_json(os.path.join(folder, "study.json"))
             if not test or "test" not in test or not study:
                 continue
+            general = read_json(os.path.join(folder, "generalization.json")) or {}
             found[name].append(
                 dict(folder=folder, seed=study["seed"], study=study, test=test,
-                     log=read_log(folder))
+                     log=read_log(folder), maps=general.get("maps", {}))
             )  # fmt: skip
         found[name].sort(key=lambda r: r["seed"])
     return found
@@ -114,6 +115,12 @@ def study_rows(found, reference):
         for rate in RATES:
             row[rate] = [_rate(r, rate) for r in records]
         row["trapped"] = sum(s < TRAPPED_BELOW for s in row["success"])
+        row["maps"] = {}
+        for record in records:
+            for map_name, entry in record.get("maps", {}).items():
+                if entry.get("applicable"):
+                    rate = entry["test"]["success"]["rate"]
+                    row["maps"].setdefault(map_name, []).append(rate)
         row["generations"] = float(np.median([r["test"].get("generations", 0) for r in records]))
         rows.append(row)
     comparisons = {c["name"]: c for c in techniques.compare(found, reference)}
@@ -159,6 +166,19 @@ def markdown(rows, reference, budget, command, notes=""):
             )  # fmt: skip
             + f" | {row['trapped']} | {row['generations']:.0f} | {versus} | {a12} |"
         )
+    maps = sorted({m for row in rows for m in row.get("maps", {})})
+    if maps:
+        lines += [
+            "",
+            "Success of the same champions on every shipped map (median (min-max); the"
+            " champions of runs trained on one map meet the others for the first time):",
+            "",
+            "| configuration | " + " | ".join(f"`{m}`" for m in maps) + " |",
+            "|---|" + "---|" * len(maps),
+        ]
+        for row in rows:
+            cells = [techniques.spread(row["maps"].get(m, [])) for m in maps]
+            lines.append(f"| `{row['name']}` | " + " | ".join(cells) + " |")
     lines += ["", f"Reproduce: `{command}`", ""]
     if notes:
         lines += [notes, ""]

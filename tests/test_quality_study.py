@@ -1,0 +1,74 @@
+"""The quality study harness: runs, resumes, and a report that agrees with its runs."""
+
+import importlib.util
+import json
+import os
+
+import numpy as np
+
+from soldier_deap.reproduce import stats, study
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def load_script():
+    path = os.path.join(ROOT, "experiments", "quality.py")
+    spec = importlib.util.spec_from_file_location("quality", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+quality = load_script()
+
+
+def tiny(tmp_path):
+    return [
+        "--configs", "paper", "wins-lexicase", "--seeds", "3", "4", "5", "--population", "10",
+        "--generations", "2", "--battles", "8", "--test-battles", "1000",
+        "--out", str(tmp_path / "runs"), "--report", str(tmp_path / "quality.md"), "--quiet",
+    ]  # fmt: skip
+
+
+def success(tmp_path, name):
+    folders = sorted((tmp_path / "runs" / name).glob("seed-*"))
+    return [json.loads((f / "test.json").read_text())["test"]["success"]["rate"] for f in folders]
+
+
+def test_the_study_runs_resumes_and_reports_its_own_runs(tmp_path, capsys):
+    assert quality.main(tiny(tmp_path)) == 0
+    first = capsys.readouterr().out
+    assert first.count("== ") == 6  # two configurations x three seeds
+    report = (tmp_path / "quality.md").read_text()
+    cells = [[c.strip() for c in line.strip("|").split("|")] for line in report.split("\n")]
+    rows = {row[0].strip("`"): row for row in cells if len(row) == 11 and row[0][:1] == "`"}
+    paper, lexicase = success(tmp_path, "paper"), success(tmp_path, "wins-lexicase")
+    assert len(paper) == len(lexicase) == 3
+
+    def spread(rates):
+        cell = f"{100 * np.median(rates):.1f} ({100 * min(rates):.1f}-{100 * max(rates):.1f})"
+        return cell
+
+    assert rows["wins-lexicase"][3] == spread(lexicase)
+    assert rows["paper"][3] == spread(paper)
+    assert rows["paper"][7] == str(sum(r < study.TRAPPED_BELOW for r in paper))
+    _, p = stats.mann_whitney_u(lexicase, paper)
+    assert rows["wins-lexicase"][9] == f"{p:.2g} ({min(1.0, p):.2g})"  # one comparison: Holm = p
+    # every champion was tested on every shipped map
+    for folder in (tmp_path / "runs" / "paper").glob("seed-*"):
+        general = json.loads((folder / "generalization.json").read_text())
+        assert {"paper", "bunker", "corridors"} <= set(general["maps"])
+        assert (
+            general["maps"]["paper"]["test"]["success"]
+            == json.loads((folder / "test.json").read_text())["test"]["success"]
+        )
+    # the same command again finds everything done: nothing is evolved again
+    assert quality.main(tiny(tmp_path)) == 0
+    assert "== " not in capsys.readouterr().out
+    # the runs' options are the configuration's
+    record = json.loads((tmp_path / "runs" / "wins-lexicase" / "seed-3" / "study.json").read_text())
+    assert record["options"] == study.CONFIGS["wins-lexicase"][1]
+    checkpoint = json.loads(
+        (tmp_path / "runs" / "wins-lexicase" / "seed-3" / "checkpoint.json").read_text()
+    )
+    assert json.dumps(checkpoint).count('"lexicase"') >= 1
