@@ -141,7 +141,6 @@ def make_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     toolbox.decorate("mutate", *operators.limit(rules))
     toolbox.register("map", map)
     toolbox.register("clone", operators.clone)
-    toolbox.register("clone", operators.clone)
     return toolbox
 
 
