@@ -118,6 +118,7 @@ def _cmd_evolve(args):
 
 
 def _cmd_show(args):
+    _check_outputs(("--tree", args.tree), ("--simplify", args.simplify))
     behaviour = load_behaviour(args.program)
     counts = None
     if args.battles:
@@ -147,6 +148,7 @@ def _cmd_plot(args):
 
     if not args.out.endswith(".png"):
         raise BehaviourFileError(f"--out must name a .png file, got {args.out!r}")
+    _check_outputs(("--out", args.out))
     source = args.source
     if os.path.isdir(source):
         source = os.path.join(source, "log.jsonl")
@@ -265,11 +267,20 @@ def _replay_checks(args):
             raise ValueError(
                 f"--steps takes step numbers separated by commas, like 1,5,10; got {args.steps!r}"
             ) from None
-    for path in (args.out, args.log):
-        folder = os.path.dirname(os.path.abspath(path)) if path else None
-        if folder and not os.path.isdir(folder):
-            raise FileNotFoundError(f"no folder {folder!r} to write {path!r} in")
+    _check_outputs(("--out", args.out), ("--log", args.log))
     return kind, steps
+
+
+def _check_outputs(*options):
+    """Refuse, before any work, output paths that cannot be written: a folder, no folder."""
+    for option, path in options:
+        if path is None:
+            continue
+        if os.path.isdir(path):
+            raise ValueError(f"{option} {path}: a folder, not a file to write")
+        folder = os.path.dirname(os.path.abspath(path))
+        if not os.path.isdir(folder):
+            raise FileNotFoundError(f"no folder {folder!r} to write {path!r} in")
 
 
 def _cmd_replay(args):

@@ -313,7 +313,7 @@ def load_map(name_or_path):
             raise MapError(f"unknown map {text!r}: not a shipped map ({known}) nor a file", text)
     path = Path(text)
     try:
-        data = read_input(path, "map file", limit=2**20)
+        data = read_input(text, "map file", limit=2**20)
     except FileNotFoundError:
         known = ", ".join(shipped_maps())
         raise FileNotFoundError(f"map file not found: {text!r} (shipped maps: {known})") from None

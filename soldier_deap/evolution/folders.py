@@ -121,18 +121,15 @@ def claim(folder, resuming=False, overwrite=False):
     """
     if os.path.exists(folder) and not os.path.isdir(folder):
         raise FolderError(f"--out {folder}: a file, not a folder")
+    if os.path.isdir(folder):
+        _check_files(folder, resuming, overwrite)  # before the lock: a refusal writes nothing
     try:
         os.makedirs(folder, exist_ok=True)
     except OSError as error:
         raise FolderError(f"--out {folder}: cannot make the folder ({error.strerror})") from None
     token = _lock(folder)
     try:
-        found = [] if resuming else run_files(folder)
-        if found and not overwrite:
-            raise FolderError(
-                f"{folder}: holds another run's files ({', '.join(found)}); give another --out,"
-                " --overwrite to replace them, or --resume its checkpoint"
-            )
+        found = _check_files(folder, resuming, overwrite)  # again: a run may have just ended
         for name in found:
             try:
                 os.unlink(os.path.join(folder, name))
@@ -145,6 +142,26 @@ def claim(folder, resuming=False, overwrite=False):
         release(token)
         raise
     return token
+
+
+def _check_files(folder, resuming, overwrite):
+    """The run files to remove first; refuses another run's, and read-only ones."""
+    if resuming:
+        for name in RUN_FILES:
+            path = os.path.join(folder, name)
+            if os.path.isfile(path) and not os.stat(path).st_mode & 0o222:
+                raise FolderError(
+                    f"{path}: read-only; the resumed run would replace it (make it writable,"
+                    " or resume into another --out)"
+                )
+        return []
+    found = run_files(folder)
+    if found and not overwrite:
+        raise FolderError(
+            f"{folder}: holds another run's files ({', '.join(found)}); give another --out,"
+            " --overwrite to replace them, or --resume its checkpoint"
+        )
+    return found
 
 
 def release(token):
