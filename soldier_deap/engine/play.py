@@ -21,7 +21,7 @@ from deap import gp
 from soldier_deap import contexts, rng
 from soldier_deap.arena.tables import TABLE_DTYPES
 from soldier_deap.engine import jit, kernels
-from soldier_deap.engine.lower import Pack, lower, pack
+from soldier_deap.engine.lower import Pack, lower_many, pack
 from soldier_deap.programs.parse import parse_program
 from soldier_deap.programs.sets import get_pset
 from soldier_deap.records import Outcomes
@@ -103,11 +103,17 @@ def prepare(behaviours, arena, rules=DEFAULT_RULES, *, pset=None, selectors=None
         selectors = [None] * len(behaviours)
     if len(selectors) != len(behaviours):
         raise ValueError(f"{len(selectors)} selectors for {len(behaviours)} behaviours")
-    individuals, encoded = [], []
+    trees, counts, encoded = [], [], []
     for behaviour, selector in zip(behaviours, selectors, strict=True):
         genes = _trees(behaviour, pset)
-        individuals.append([lower(tree, rules.registers) for tree in genes])
+        trees.extend(genes)
+        counts.append(len(genes))
         encoded.append(_encode(selector, genes, arena))
+    lowered = lower_many(trees, rules.registers)
+    individuals, start = [], 0
+    for count in counts:
+        individuals.append(lowered[start : start + count])
+        start += count
     return pack(individuals, encoded)
 
 

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from deap import gp
 
 from soldier_deap.arena import get_arena
 from soldier_deap.engine import closures
@@ -220,3 +221,53 @@ def test_every_opcode_is_reached():
         reached[np.unique(packed.code[rows > 0, 0])] = True
     missing = [L.OPCODE_NAMES[op] for op in np.flatnonzero(~reached)]
     assert not missing, f"opcodes never executed: {missing}"
+
+
+@pytest.mark.parametrize("set_name", sorted(sets.PRIMITIVE_SETS))
+def test_batch_lowering_equals_the_reference_lowering(set_name):
+    import random
+
+    pset = sets.get_pset(set_name)
+    random.seed(23)
+    trees = [sets.gen_program(pset, 1 + i % 3, 2 + i % 6) for i in range(size(300, 60))]
+    trees += [parse(line, pset) for line in HAND_TREES[set_name]]
+    for registers in (8, 5):
+        expected = []
+        for tree in trees:
+            try:
+                expected.append(L.lower(tree, registers))
+            except ValueError:
+                expected.append(None)
+        valid = [t for t, e in zip(trees, expected, strict=True) if e is not None]
+        got = iter(L.lower_many(valid, registers))
+        for tree, want in zip(trees, expected, strict=True):
+            if want is None:
+                with pytest.raises(ValueError):
+                    L.lower_many([tree], registers)
+                continue
+            have = next(got)
+            assert L.disassemble(have) == L.disassemble(want), str(tree)
+            assert have.code.dtype == want.code.dtype and have.code.shape == want.code.shape
+            np.testing.assert_array_equal(have.consts, want.consts)
+            np.testing.assert_array_equal(have.node_pc, want.node_pc)
+            assert have.value_depth == want.value_depth
+    assert L.lower_many([]) == []
+
+
+def test_batch_lowering_refuses_what_the_reference_refuses():
+    pset = sets.get_pset("stack")
+    tree = parse("RETURN(ADF1, ADF2, 0.0, 0.0, 0.0)", pset)
+    adf1, adf2 = tree.searchSubtree(3).start, tree.searchSubtree(4).start
+    tree[adf1], tree[adf2] = pset.mapping["ADF2"], pset.mapping["ADF1"]
+    good = parse(EXAMPLE, pset)
+    with pytest.raises(ValueError, match="cycle"):
+        L.lower_many([good, tree])
+    tree = parse("RETURN(RECALL_REGISTER(7), 0.0, 0.0, 0.0, 0.0)", pset)
+    with pytest.raises(ValueError, match="register 7"):
+        L.lower_many([good, tree], registers=6)
+    with pytest.raises(ValueError, match="root"):
+        L.lower_many([tree[1:2]])
+    tree = parse("RETURN(SHOOT, 0.0, 0.0, 0.0, 0.0)", pset)
+    tree[2] = gp.Terminal("MYSTERY", True, tree[2].ret)
+    with pytest.raises(ValueError, match="no lowering"):
+        L.lower_many([good, tree])
