@@ -21,6 +21,7 @@ from soldier_deap.argtypes import (
 )
 from soldier_deap.argtypes import seed as seed_type
 from soldier_deap.atomic import os_error_message
+from soldier_deap.evolution.parallel import WorkerLost
 from soldier_deap.programs.files import BehaviourFileError, example_names, load_behaviour
 from soldier_deap.programs.parse import ProgramSyntaxError
 from soldier_deap.records import Outcomes
@@ -423,7 +424,8 @@ USER_ERRORS = (MapError, ProgramSyntaxError, BehaviourFileError, ValueError, OSE
 def report_errors(call, prog="soldier-deap"):
     """Return ``call()``'s exit status, or report a user's error in one line on stderr.
 
-    2 for bad input (a file, a value, an option: the message names it; also
+    1 for SCOOP workers lost (:class:`~.parallel.WorkerLost`), 2 for bad input
+    (a file, a value, an option: the message names it; also
     ``argparse``'s usage errors, whose ``SystemExit`` is turned into a status
     so that SCOOP does not print it as a traceback), 130 for Ctrl-C (as
     shells give a process that SIGINT ended).
@@ -436,6 +438,9 @@ def report_errors(call, prog="soldier-deap"):
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return 130
+    except WorkerLost as error:  # not the input's fault: the run is kept, resume it
+        print(f"{prog}: error: {_one_line(str(error))}", file=sys.stderr)
+        return 1
     except OSError as error:  # a folder for a file, a read-only folder, a full disk...
         print(f"{prog}: error: {_one_line(os_error_message(error))}", file=sys.stderr)
         return 2

@@ -9,6 +9,17 @@ which: every battle's randomness is fixed by its seed and index.
 
 import multiprocessing
 import os
+import signal
+import time
+
+STALL_SECONDS = 600.0
+"""Under SCOOP, a generation whose remote results stop coming for this long (and for
+20 times as long as this process took for its own share) has lost a worker:
+:class:`WorkerLost` is raised. ``SOLDIER_DEAP_SCOOP_STALL`` (seconds) replaces it."""
+
+
+class WorkerLost(ConnectionError):
+    """Under SCOOP, results that never came back: a worker died or cannot be reached."""
 
 
 def scoop_running():
@@ -48,9 +59,8 @@ def make_map(workers=1):
     if workers < 1:
         raise ValueError(f"workers must be >= 1, got {workers}")
     if scoop_running():
-        from scoop import futures
-
-        return futures.map, scoop_workers(), lambda: None
+        _interrupt_once()
+        return scoop_map, scoop_workers(), lambda: None
     if workers == 1:
         return map, 1, lambda: None
     context = multiprocessing.get_context("spawn")
@@ -64,8 +74,95 @@ def make_map(workers=1):
 
 
 def worker_init():
-    """Make a SCOOP worker use one engine thread (called at the start of each task)."""
+    """Make a SCOOP worker use one engine thread (called at the start of each task).
+
+    A worker (not the root) also ignores Ctrl-C: the root saves the run, and
+    SCOOP's launcher ends the workers (without a traceback from each).
+    """
     _init_worker()
+    import scoop
+
+    if scoop_running() and not getattr(scoop, "IS_ORIGIN", True):
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+_INTERRUPTED = []
+
+
+def _interrupt_once():
+    """In SCOOP's root, make the first Ctrl-C (or SIGTERM) a ``KeyboardInterrupt``, and no more.
+
+    A Ctrl-C reaches every SCOOP process, and SCOOP's ``scoop.launch`` then
+    sends the root a SIGTERM: without this, that SIGTERM would kill the root
+    while it saves the run. The root's own code (this map's polling loop
+    included) is what runs when the signal comes, so the run's ``except
+    KeyboardInterrupt`` sees it, as without SCOOP.
+    """
+
+    def handler(signum, frame):
+        if not _INTERRUPTED:
+            _INTERRUPTED.append(signum)
+            raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, handler)
+    signal.signal(signal.SIGTERM, handler)
+
+
+def _stall_seconds():
+    text = os.environ.get("SOLDIER_DEAP_SCOOP_STALL")
+    if text is None:
+        return STALL_SECONDS
+    try:
+        value = float(text)
+    except ValueError:
+        raise ValueError(f"SOLDIER_DEAP_SCOOP_STALL must be seconds, got {text!r}") from None
+    if not value > 0:
+        raise ValueError(f"SOLDIER_DEAP_SCOOP_STALL must be seconds > 0, got {text!r}")
+    return value
+
+
+def scoop_map(func, items):
+    """SCOOP's ``futures.map``, with this process doing its share and a stall timeout.
+
+    The root evaluates ``1/SIZE`` of ``items`` itself while the workers do the
+    rest, then waits for their results in short polls, so a Ctrl-C is handled
+    by the run (see :func:`_interrupt_once`) and a lost worker raises
+    :class:`WorkerLost` after :func:`_stall_seconds` without a result (or 20
+    times the root's own share's time, if longer) instead of waiting for ever.
+    SCOOP's own resending of lost tasks still works within that time. Returns
+    the results in the order of ``items``.
+    """
+    from scoop import _control as control
+    from scoop import futures
+
+    items = list(items)
+    local = len(items) // max(1, scoop_workers())
+    remote = [futures.submit(func, item) for item in items[local:]]
+    queue = control.execQueue
+    queue.flush()  # to the broker now, not when this process would next wait
+    started = time.monotonic()
+    mine = [func(item) for item in items[:local]]
+    limit = max(_stall_seconds(), 20 * (time.monotonic() - started))
+    pending, last = set(remote), time.monotonic()
+    while pending:
+        queue.socket._poll(200)  # milliseconds: blocks, unlike futures.wait's busy loop
+        queue.updateQueue()
+        done = {f for f in pending if f._ended()}
+        if done:
+            pending -= done
+            last = time.monotonic()
+        elif time.monotonic() - last > limit:
+            raise WorkerLost(
+                f"SCOOP: {len(pending)} of {len(remote)} evaluation tasks gave no result for"
+                f" {limit:.0f} s (a worker lost?); the run's last checkpoint is kept:"
+                " continue it with --resume"
+            )
+        queue.flush()
+    results = []
+    for future in remote:
+        results.append(future.result())
+        future._delete()  # else SCOOP keeps every finished future of the run
+    return mine + results
 
 
 def _scoop_siblings(parent):

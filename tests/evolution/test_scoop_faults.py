@@ -1,0 +1,124 @@
+"""Experiment scripts fail loudly, also under SCOOP: one line, a non-zero status, a kept run."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from soldier_deap.evolution.checkpoint import read_checkpoint
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SCRIPT = os.path.join(ROOT, "experiments", "stack_gp.py")
+SCOOP = [sys.executable, "-m", "scoop", "-n", "2"]
+RUN = ["--population", "60", "--battles", "20", "--seed", "4", "--test-battles", "0", "--quiet"]
+
+
+def script(*argv, scoop=False, cwd, env=None, **options):
+    command = [*(SCOOP if scoop else [sys.executable]), SCRIPT, *argv]
+    env = dict(os.environ, PYTHONPATH=ROOT, **(env or {}))
+    return subprocess.Popen(command, cwd=cwd, env=env, text=True, **options)
+
+
+def finished(proc, timeout=300):
+    out, err = proc.communicate(timeout=timeout)
+    return proc.returncode, out or "", err or ""
+
+
+def test_a_script_error_is_one_line_with_status_2(tmp_path):
+    pipes = dict(stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    status, out, err = finished(script("--map", "nosuchmap", cwd=tmp_path, **pipes))
+    assert (status, out) == (2, "")
+    assert err == (
+        "stack_gp.py: error: nosuchmap: unknown map 'nosuchmap': not a shipped map"
+        " (bunker, corridors, paper) nor a file\n"
+    )
+    status, _, err = finished(script("--population", "x", cwd=tmp_path, **pipes))
+    assert status == 2 and err.count("\n") == 1 and "argument --population" in err
+
+
+def test_under_scoop_an_error_is_one_line_and_the_status_is_not_0(tmp_path):
+    proc = script("--population", "1", scoop=True, cwd=tmp_path,
+                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT)  # fmt: skip
+    status, out, _ = finished(proc)
+    assert status != 0
+    assert "stack_gp.py: error: --population must be in 2..1000000, got 1\n" in out
+    assert "Traceback" not in out and os.listdir(tmp_path) == []
+
+
+def _wait_for(checkpoint, generation, proc):
+    for _ in range(2000):
+        if checkpoint.exists() and read_checkpoint(checkpoint)["generation"] >= generation:
+            return
+        assert proc.poll() is None, "the run ended early"
+        time.sleep(0.05)
+    raise AssertionError("no checkpoint")
+
+
+def _scoop_workers(session):
+    found = []
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as handle:
+                words = handle.read().split(b"\0")
+            if b"scoop.bootstrap.__main__" in words and os.getsid(int(pid)) == session:
+                found.append((int(pid), b"--origin" in words))
+        except OSError:
+            continue
+    return found
+
+
+def test_a_killed_scoop_worker_ends_the_run_in_bounded_time_and_it_resumes_exactly(tmp_path):
+    generations = ["--generations", "8"]
+    straight = script(*RUN, *generations, "--out", "straight", cwd=tmp_path)
+    proc = script(*RUN, *generations, "--out", "s", scoop=True, cwd=tmp_path,
+                  env={"SOLDIER_DEAP_SCOOP_STALL": "4"}, stdout=subprocess.PIPE,
+                  stderr=subprocess.STDOUT, start_new_session=True)  # fmt: skip
+    checkpoint = tmp_path / "s" / "checkpoint.json"
+    try:
+        _wait_for(checkpoint, 2, proc)
+        victim = next(pid for pid, origin in _scoop_workers(proc.pid) if not origin)
+        os.kill(victim, signal.SIGKILL)
+        killed = time.monotonic()
+        status, out, _ = finished(proc, timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert time.monotonic() - killed < 60
+    assert "Traceback" not in out
+    if status != 0:  # stopped: one line, and the checkpoint is whole and resumes
+        assert "a worker lost?); the run's last checkpoint is kept" in out
+        kept = read_checkpoint(checkpoint)
+        assert kept["generation"] < 8
+        resumed = script(*RUN, *generations, "--resume", "s/checkpoint.json", cwd=tmp_path)
+        assert finished(resumed)[0] == 0
+    assert finished(straight)[0] == 0
+    ends = [read_checkpoint(tmp_path / f / "checkpoint.json") for f in ("straight", "s")]
+    assert ends[0]["generation"] == ends[1]["generation"] == 8
+    assert ends[0]["hall_of_fame"] == ends[1]["hall_of_fame"]
+
+
+def test_ctrl_c_under_scoop_saves_the_run_as_without_scoop(tmp_path):
+    proc = script(*RUN, "--generations", "100000", "--out", "c", scoop=True, cwd=tmp_path,
+                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                  start_new_session=True)  # fmt: skip
+    checkpoint = tmp_path / "c" / "checkpoint.json"
+    try:
+        _wait_for(checkpoint, 2, proc)
+        os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does
+        _, out, _ = finished(proc, timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    for _ in range(100):  # the root may outlive SCOOP's launcher by a moment
+        if not _scoop_workers(proc.pid):
+            break
+        time.sleep(0.1)
+    assert "interrupted: the run is saved in c/checkpoint.json" in out
+    assert "Traceback" not in out
+    saved = read_checkpoint(checkpoint)
+    assert saved["logbook"][-1]["gen"] == saved["generation"] - 1
+    assert (tmp_path / "c" / "best.txt").exists()
+    log = (tmp_path / "c" / "log.jsonl").read_text().splitlines()
+    assert [json.loads(line)["gen"] for line in log] == list(range(saved["generation"]))
