@@ -5,7 +5,10 @@
 - :func:`tally`: the same, summed into a :class:`~soldier_deap.scores.Tally`
   chunk by chunk, so 400,000 battles take flat memory.
 - :func:`play_many`: many behaviours on the same battle indices (common random
-  numbers) in one parallel kernel call; what evolution calls.
+  numbers) in one parallel kernel call.
+- :func:`evaluate_pack`: the same for behaviours already :func:`prepare` d,
+  straight to one :class:`~soldier_deap.scores.Tally` each (and, if asked, each
+  battle's case score); what evolution calls.
 
 Battle ``i`` of seed ``s`` is the same battle in every call, whatever the
 chunking or the split of indices, and the same as the reference engine's.
@@ -18,7 +21,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from deap import gp
 
-from soldier_deap import contexts, rng
+from soldier_deap import contexts, rng, scores
 from soldier_deap.arena.tables import TABLE_DTYPES
 from soldier_deap.engine import jit, kernels
 from soldier_deap.engine.lower import Pack, lower_many, pack
@@ -302,3 +305,51 @@ def play_many(
         _outcomes(out[i * battles : (i + 1) * battles], first_battle, battles)
         for i in range(len(behaviours))
     ]
+
+
+def tallies_of_out(out, individuals, battles, rules: Rules = DEFAULT_RULES) -> list[Tally]:
+    """One :class:`~soldier_deap.scores.Tally` per individual of a :func:`run_pack` output.
+
+    ``out`` is ``int16 [individuals * battles, 5]``, individual-major. Each tally
+    equals ``Tally.from_outcomes`` of that individual's battles, counted for
+    all individuals at once.
+    """
+    whole = _outcomes(out, 0, individuals * battles)
+    shape = (individuals, battles)
+    win, loss = whole.win.reshape(shape), whole.loss.reshape(shape)
+    given, taken = whole.hits_given.reshape(shape), whole.hits_taken.reshape(shape)
+    columns = {
+        "found": np.count_nonzero(whole.found.reshape(shape), axis=1),
+        "wins": np.count_nonzero(win, axis=1),
+        "perfect": np.count_nonzero(win & (taken == 0), axis=1),
+        "losses": np.count_nonzero(loss, axis=1),
+        "draws": np.count_nonzero(~win & ~loss, axis=1),
+        "hits_given_any": np.count_nonzero(given > 0, axis=1),
+        "hits_taken_any": np.count_nonzero(taken > 0, axis=1),
+        "steps_sum": whole.steps.reshape(shape).sum(axis=1, dtype=np.int64),
+        "points_twentieths": scores.battle_point_units(whole, rules).reshape(shape).sum(axis=1),
+    }
+    names = list(columns)
+    rows = zip(*(columns[name].tolist() for name in names), strict=True)
+    return [Tally(n=battles, **dict(zip(names, row, strict=True))) for row in rows]
+
+
+def evaluate_pack(packed: Pack, arena, rules: Rules, seed: int, first_battle: int, battles: int,
+                  *, cases: bool = False):  # fmt: skip
+    """Play battles ``first_battle ..`` of every individual of ``packed``, scored.
+
+    Returns ``(tallies, case_scores)``: a list of one
+    :class:`~soldier_deap.scores.Tally` per individual, equal to
+    ``Tally.from_outcomes`` of its :func:`play_many` outcomes, and ``None`` or
+    (with ``cases``) ``int8 [individuals, battles]`` of
+    :func:`soldier_deap.scores.battle_cases`.
+    """
+    battles = _check_count("battles", battles, 0)
+    first_battle = _check_count("first_battle", first_battle, 0)
+    individuals = len(packed.gene_start) - 1
+    out, _ = run_pack(packed, arena, rules, seed, first_battle, battles)
+    tallies = tallies_of_out(out, individuals, battles, rules)
+    if not cases:
+        return tallies, None
+    whole = _outcomes(out, first_battle, individuals * battles)
+    return tallies, scores.battle_cases(whole).reshape(individuals, battles)

@@ -5,10 +5,12 @@ numbers): generation ``g`` of a run seeded ``seed`` plays battle indices
 ``g * battles .. (g + 1) * battles - 1`` of that seed's streams, so selection
 compares like with like and a new generation meets new battles.
 
-Work travels as :class:`EvalTask` objects holding tree *strings*, never
-pickled trees or ``creator`` classes, so SCOOP workers and process pools need
-nothing but this package; a worker parses the strings (without ``eval``),
-plays the battles with the fast engine and returns plain tuples.
+Work travels as :class:`EvalTask` objects, never pickled trees or ``creator``
+classes, so SCOOP workers and process pools need nothing but this package. A
+task of programs without contexts (fast engine) holds their packed bytecode,
+lowered in the root in one batch (:func:`pack_of`), so a worker only plays the
+battles; other tasks hold tree *strings*, which a worker parses (without
+``eval``). Either way a worker returns plain tuples.
 
 An individual is a program tree (GP) or a list of :class:`~soldier_deap.genes.Gene`
 (contextual GP, with ``EvalSpec.context`` naming the kind of context); as a
@@ -95,6 +97,7 @@ class EvalTask:
     spec: EvalSpec
     generation: int
     programs: tuple  # behaviour lines (str), or tuples of (point, line) genes
+    packed: object = None  # or, for programs without contexts, their engine.lower.Pack
 
 
 @lru_cache(maxsize=8)
@@ -150,10 +153,55 @@ def evaluations_of(individuals, spec, generation, first_battle=None):
     ``cases`` is ``None`` unless ``spec.cases``; then it is each battle's
     :func:`soldier_deap.scores.battle_cases`, ``int8[spec.battles]``.
     """
+    if spec.engine == "fast":
+        first = spec.first_battle(generation) if first_battle is None else first_battle
+        return _fast_evaluations(spec, first, individuals=individuals)
     return [
         (scores.Tally.from_outcomes(o, rules), scores.battle_cases(o) if spec.cases else None)
         for o, rules in _outcomes_of(individuals, spec, generation, first_battle)
     ]
+
+
+def pack_of(individuals, spec):
+    """The individuals lowered and packed for the fast engine (:func:`engine.play.prepare`).
+
+    Only for programs without contexts (``spec.context is None``), whose pack
+    does not depend on the map: what a task carries to a worker instead of text.
+    """
+    from dataclasses import replace
+
+    from soldier_deap.engine.play import prepare
+
+    if spec.context is not None:
+        raise ValueError("contextual individuals are packed per map; send their lines")
+    rules, pset, arena = _context(spec)
+    return replace(prepare(list(individuals), arena, rules, pset=pset), genes=())
+
+
+def _fast_evaluations(spec, first, individuals=None, packed=None):
+    """``(tally, cases)`` of each individual (or of a :func:`pack_of` pack), fast engine.
+
+    The battles of ``spec`` spread over its maps (:func:`map_shares`); tallies
+    add exactly and cases are elementwise, so each map is scored on its own.
+    """
+    from soldier_deap.engine.play import evaluate_pack, prepare
+
+    rules, pset, arena = _context(spec)
+    arenas = [arena, *_more_arenas(spec.more_maps)] if spec.more_maps else [arena]
+    tallies, cases = None, []
+    for a, (offset, count) in zip(arenas, map_shares(spec.battles, len(arenas)), strict=True):
+        if packed is None or spec.context is not None:  # contexts' selectors depend on the map
+            trees, selectors = _behaviours(individuals, spec, a, rules)
+            packed = prepare(trees, a, rules, pset=pset, selectors=selectors)
+        part, case = evaluate_pack(
+            packed, a, rules, spec.seed, first + offset, count, cases=spec.cases
+        )
+        tallies = part if tallies is None else [x + y for x, y in zip(tallies, part, strict=True)]
+        cases.append(case)
+    if not spec.cases:
+        return [(t, None) for t in tallies]
+    case = cases[0] if len(cases) == 1 else np.concatenate(cases, axis=1)
+    return [(t, case[i]) for i, t in enumerate(tallies)]
 
 
 def _outcomes_of(individuals, spec, generation, first_battle=None):
@@ -253,12 +301,17 @@ def run_task(task):
     """
     if parallel.scoop_running():
         parallel.worker_init()  # one engine thread per SCOOP process, or they oversubscribe
-    rules, pset, _ = _context(task.spec)
-    individuals = [from_task_item(item, pset) for item in task.programs]
     values = scores.get_fitness(task.spec.fitness).values
+    if task.packed is not None:  # lowered in the root: nothing to parse
+        first = task.spec.first_battle(task.generation)
+        evaluated = _fast_evaluations(task.spec, first, packed=task.packed)
+    else:
+        rules, pset, _ = _context(task.spec)
+        individuals = [from_task_item(item, pset) for item in task.programs]
+        evaluated = evaluations_of(individuals, task.spec, task.generation)
     return [
         (values(t), t.to_dict(), None if cases is None else cases.tobytes())
-        for t, cases in evaluations_of(individuals, task.spec, task.generation)
+        for t, cases in evaluated
     ]
 
 
@@ -292,9 +345,16 @@ def evaluate_population(population, spec, generation, map_=map, chunks=1):
             ind.fitness.values = values(tally)
             ind.tally, ind.cases = tally, cases
         return len(population)
-    lines = [to_task_item(ind) for ind in population]
-    pieces = chunked(list(range(len(lines))), chunks)
-    tasks = [EvalTask(spec, generation, tuple(lines[i] for i in piece)) for piece in pieces]
+    pieces = chunked(list(range(len(population))), chunks)
+    if spec.engine == "fast" and spec.context is None:
+        # Lowered here (cheaply, in one batch) rather than printed here and parsed there.
+        tasks = [
+            EvalTask(spec, generation, (), pack_of([population[i] for i in piece], spec))
+            for piece in pieces
+        ]
+    else:
+        lines = [to_task_item(ind) for ind in population]
+        tasks = [EvalTask(spec, generation, tuple(lines[i] for i in piece)) for piece in pieces]
     done = 0
     for piece, results in zip(pieces, map_(run_task, tasks), strict=True):
         for i, (values, tally, cases) in zip(piece, results, strict=True):

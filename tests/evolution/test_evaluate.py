@@ -1,0 +1,73 @@
+"""Evaluation: the fast paths (batch tallies, packed tasks) give what the plain path gives."""
+
+import pickle
+
+import numpy as np
+import pytest
+
+from soldier_deap import scores
+from soldier_deap.arena import get_arena
+from soldier_deap.engine.play import play_many
+from soldier_deap.evolution.algorithms import new_state
+from soldier_deap.evolution.evaluate import (
+    EvalSpec,
+    EvalTask,
+    evaluate_population,
+    evaluations_of,
+    pack_of,
+    run_task,
+)
+from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
+from soldier_deap.rules import DEFAULT_RULES
+
+
+def serial_map(function, items):
+    """A map that is not the built-in one: evaluation goes through tasks, as under SCOOP."""
+    return [function(pickle.loads(pickle.dumps(item))) for item in items]
+
+
+def plain_evaluations(population, arenas, spec, generation):
+    """Tally.from_outcomes / battle_cases of play_many outcomes, map by map, joined."""
+    from soldier_deap.evolution.evaluate import map_shares
+    from soldier_deap.records import Outcomes
+
+    first = spec.first_battle(generation)
+    parts = [
+        play_many(population, a, DEFAULT_RULES, spec.seed, count, first_battle=first + offset)
+        for a, (offset, count) in zip(arenas, map_shares(spec.battles, len(arenas)), strict=True)
+    ]
+    joined = [Outcomes.concatenate([p[i] for p in parts]) for i in range(len(population))]
+    return [(scores.Tally.from_outcomes(o), scores.battle_cases(o)) for o in joined]
+
+
+@pytest.mark.parametrize("maps", [["paper"], ["paper", "bunker"]])
+def test_fast_tallies_and_tasks_equal_outcome_by_outcome_scoring(maps):
+    arenas = [get_arena(name) for name in maps]
+    toolbox = make_toolbox(GPConfig(battles=13), arenas[0], seed=4)
+    population = new_state(toolbox, 25, 4).population
+    spec = EvalSpec.make("stack", "staged", arenas, DEFAULT_RULES, 4, 13, cases=True)
+    expected = plain_evaluations(population, arenas, spec, 2)
+    got = evaluations_of(population, spec, 2)
+    assert [t for t, _ in got] == [t for t, _ in expected]
+    for (_, a), (_, b) in zip(got, expected, strict=True):
+        assert a.dtype == np.int8 and np.array_equal(a, b)
+    in_process = [toolbox.clone(i) for i in population]
+    by_tasks = [toolbox.clone(i) for i in population]
+    evaluate_population(in_process, spec, 2)
+    evaluate_population(by_tasks, spec, 2, serial_map, chunks=3)
+    for a, b, (tally, cases) in zip(in_process, by_tasks, expected, strict=True):
+        assert a.fitness.values == b.fitness.values == scores.get_fitness("staged").values(tally)
+        assert a.tally == b.tally == tally
+        assert np.array_equal(a.cases, cases) and np.array_equal(b.cases, cases)
+
+
+def test_a_task_carries_packed_code_not_text():
+    toolbox = make_toolbox(GPConfig(battles=7), get_arena(), seed=1)
+    population = new_state(toolbox, 6, 1).population
+    task = EvalTask(toolbox.spec, 0, (), pack_of(population, toolbox.spec))
+    assert task.programs == () and task.packed.genes == ()
+    results = run_task(pickle.loads(pickle.dumps(task)))
+    for ind, (values, tally, cases) in zip(population, results, strict=True):
+        (want,) = evaluations_of([ind], toolbox.spec, 0)
+        assert tally == want[0].to_dict() and cases is None
+        assert values == scores.get_fitness(toolbox.spec.fitness).values(want[0])
