@@ -117,6 +117,21 @@ def read_checkpoint(path):
     return from_strict_json(data)
 
 
+_ENTRY_KEYS = ("gen", "nevals", "seconds", "best", "fitness", "size")
+
+
+def _check_entry(entry, number):
+    # A malformed entry must fail here, before a resumed run rewrites log.jsonl, not in
+    # the plot at the end of the run.
+    if not isinstance(entry, dict):
+        raise ValueError(f"logbook entry {number} is not an object")
+    missing = [key for key in _ENTRY_KEYS if key not in entry]
+    if missing:
+        raise ValueError(f"logbook entry {number} lacks {', '.join(missing)}")
+    if entry["gen"] != number or not isinstance(entry["best"], dict):
+        raise ValueError(f"logbook entry {number} is not generation {number}'s")
+
+
 def load_checkpoint(path, toolbox):
     """Return ``(RunState, meta)`` of a checkpoint, its programs parsed for ``toolbox.pset``.
 
@@ -134,9 +149,9 @@ def load_checkpoint(path, toolbox):
         for ind in reversed(items):
             hof.insert(ind)
         logbook = new_logbook()
-        for entry in data["logbook"]:
+        for number, entry in enumerate(data["logbook"]):
+            _check_entry(entry, number)
             logbook.record(**entry)
-        logbook_entries(logbook)  # a malformed entry fails here, before any file is written
         version, internal, gauss = data["random_state"]
         state = RunState(
             data["generation"],

@@ -18,7 +18,14 @@ from deap import gp
 
 from soldier_deap import rng
 from soldier_deap.arena import get_arena, parse_map
-from soldier_deap.atomic import write_text
+from soldier_deap.atomic import (
+    InputFileError,
+    dumps,
+    from_strict_json,
+    read_input,
+    to_strict_json,
+    write_text,
+)
 from soldier_deap.engine.reference import Battle, compile_program
 from soldier_deap.programs.files import (
     Behaviour,
@@ -121,7 +128,9 @@ def battle_log(
     }
     events[0] = {"step": 0, "header": header, **events[0]}
     events[-1]["outcome"] = {**record.to_dict(), "result": result_name(record)}
-    return events
+    # A register that overflowed holds inf or NaN: as read_log returns them (every NaN
+    # the one math.nan), so that a log and its rerun compare equal.
+    return from_strict_json(to_strict_json(events))
 
 
 def log_record(events):
@@ -156,28 +165,38 @@ def _arena(header):
 
 def write_log(path, events):
     """Write ``events`` (a list of JSON-ready dicts) to ``path`` as JSON Lines, atomically."""
-    write_text(path, "".join(json.dumps(event) + "\n" for event in events))
+    write_text(path, "".join(dumps(event) + "\n" for event in events))
 
 
 def read_log(path):
     """Read a JSON Lines battle log; return its events (``list[dict]``).
 
-    Raises ``ValueError`` naming the file and line for a line that is not a
-    JSON object, or for steps that do not run 0, 1, 2, ...
+    The log is strict JSON: non-finite register values are the strings
+    ``"NaN"``, ``"Infinity"``, ``"-Infinity"``, read back as floats
+    (:func:`soldier_deap.atomic.from_strict_json`). Raises ``ValueError``
+    naming the file and line for a line that is not a JSON object, or for
+    steps that do not run 0, 1, 2, ..., and for a path that is not a
+    regular file.
     """
     path = os.fspath(path)
     events = []
-    with open(path, encoding="utf-8") as handle:
-        for number, line in enumerate(handle, 1):
-            if not line.strip():
-                continue
-            try:
-                event = json.loads(line)
-            except json.JSONDecodeError as error:
-                raise ValueError(f"{path}:{number}: not a JSON line ({error})") from None
-            if not isinstance(event, dict) or event.get("step") != len(events):
-                raise ValueError(f"{path}:{number}: expected the event of step {len(events)}")
-            events.append(event)
+    try:
+        text = read_input(path, "battle log").decode("utf-8")
+    except InputFileError as error:
+        raise ValueError(str(error)) from None
+    except UnicodeDecodeError as error:
+        raise ValueError(f"{path}: not UTF-8 text ({error.reason} at byte {error.start})") from None
+    # lines end at LF only, as json.dumps writes them (str.splitlines would split at U+2028)
+    for number, line in enumerate(text.split("\n"), 1):
+        if not line.strip():
+            continue
+        try:
+            event = from_strict_json(json.loads(line))
+        except (json.JSONDecodeError, RecursionError) as error:
+            raise ValueError(f"{path}:{number}: not a JSON line ({error})") from None
+        if not isinstance(event, dict) or event.get("step") != len(events):
+            raise ValueError(f"{path}:{number}: expected the event of step {len(events)}")
+        events.append(event)
     if not events:
         raise ValueError(f"{path}: an empty battle log")
     return events

@@ -1,3 +1,5 @@
+import os
+
 import pytest
 
 from soldier_deap.arena import get_arena
@@ -129,3 +131,41 @@ def test_stage_genes_need_one_gene_per_stage():
 def test_missing_file_lists_the_examples():
     with pytest.raises(FileNotFoundError, match="shipped examples by name: idle"):
         load_behaviour("no/such/file.txt")
+
+
+def test_a_byte_order_mark_and_a_set_line_comment_are_read_as_meant(tmp_path):
+    path = tmp_path / "b.txt"
+    path.write_bytes(f"\ufeff# set: typed  # why typed\n{SHOOT}\n".encode())
+    behaviour = load_behaviour(path)
+    assert behaviour.set_name == "typed" and str(behaviour.tree) == SHOOT
+    assert parse_behaviour(f"{SHOOT}\n").set_name == "stack"  # the default it was read as
+
+
+def test_a_set_line_of_two_words_is_refused_not_taken_for_a_comment():
+    with pytest.raises(BehaviourFileError, match=r"^f:1: a set line is '# set: NAME'"):
+        parse_behaviour(f"# set: typed stack\n{SHOOT}\n", "f")
+
+
+@pytest.mark.parametrize("separator", ["\v", "\f", "\x85", "\u2028", "\x1c"])
+def test_only_line_feeds_end_lines_so_line_numbers_are_the_editors(separator):
+    behaviour = parse_behaviour(f"# a comment{separator}with a break\n{SHOOT}\n", "f")
+    assert len(behaviour.comments) == 1 and str(behaviour.tree) == SHOOT
+    with pytest.raises(ProgramSyntaxError, match=r"^f:3:8: unknown node 'BOGUS'"):
+        parse_behaviour(f"# set: stack\n# a{separator}b\nRETURN(BOGUS)\n", "f")
+
+
+def test_a_number_of_thousands_of_digits_is_refused_with_its_place():
+    line = f"RETURN(DO_THREE({'1' * 5000}, SHOOT, SHOOT, SHOOT), 0.0, 0.0, 0.0, 0.0)"
+    with pytest.raises(ProgramSyntaxError, match=r"^f:2:17: number 1{24}\.\.\. \(5000 char"):
+        parse_behaviour(f"# set: stack\n{line}\n", "f")
+    with pytest.raises(ProgramSyntaxError, match="longer than 40 characters"):
+        parse_behaviour(f"RETURN({'9' * 4000}.5, 0.0, 0.0, 0.0, 0.0)\n", "f")
+
+
+@pytest.mark.parametrize("kind", ["folder", "fifo"])
+def test_a_behaviour_path_that_is_not_a_regular_file_is_refused_at_once(kind, tmp_path):
+    path = tmp_path / "x"
+    os.mkdir(path) if kind == "folder" else os.mkfifo(path)
+    what = "is a folder" if kind == "folder" else "not a regular file"
+    with pytest.raises(BehaviourFileError, match=f"^{path}: {what}"):
+        load_behaviour(path)

@@ -141,3 +141,25 @@ def test_read_log_names_the_bad_line(tmp_path):
     path.write_text('{"step": 0}\n{"step": 2}\n')
     with pytest.raises(ValueError, match=r"bad.jsonl:2: expected the event of step 1"):
         read_log(path)
+
+
+def test_an_overflowed_register_is_logged_as_strict_json_and_reruns_equal(tmp_path):
+    overflow = (
+        "RETURN(ADD(STORE_IN_REGISTER(3, ADD(1e308, 1e308)), STORE_IN_REGISTER(4,"
+        " SUBTRACT(ADD(1e308, 1e308), ADD(1e308, 1e308)))), 0.0, 0.0, 0.0, 0.0)"
+    )
+    behaviour = parse_behaviour(f"# set: plain\n{overflow}\n", "overflow.txt")
+    events = battle_log(behaviour, get_arena(), 0, FIRST)
+    registers = events[1]["registers"]
+    assert registers[3] == float("inf") and registers[4] != registers[4]  # inf, NaN
+    path = tmp_path / "b.jsonl"
+    write_log(path, events)
+
+    def refuse(constant):
+        raise ValueError(f"not strict JSON: {constant}")
+
+    for line in path.read_text().splitlines():
+        json.loads(line, parse_constant=refuse)
+    assert '"Infinity", "NaN"' in path.read_text()
+    read = read_log(path)
+    assert read == events and rerun(read) == read

@@ -100,7 +100,7 @@ def test_replay_draws_a_strip_and_plays_ascii(tmp_path, capsys):
         (["--out", "x.png", "--steps", "1,5,99"], "ended at step 13: steps must be in 0..13"),
         (["--out", "x.png", "--steps", "1,five"], "--steps takes step numbers"),
         (["--out", "x.gif", "--steps", "1"], "--steps chooses the panels of a PNG strip"),
-        (["--ascii", "--delay", "-1"], "--delay is seconds >= 0"),
+        (["--ascii", "--delay", "-1"], "argument --delay: must be seconds in 0..60, got -1"),
         ([], "nothing to write"),
         (["--out", "no/such/folder/x.gif"], "no folder"),
     ],
@@ -110,5 +110,6 @@ def test_replay_reports_bad_input(extra, message, capsys, tmp_path, monkeypatch)
     which = [] if "--pick" in extra else ["--battle", str(FIRST)]
     assert main(["replay", "scout", *which, *extra]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("soldier-deap: error: ") and message in err
+    assert err.startswith(("soldier-deap: error: ", "soldier-deap replay: error: "))
+    assert message in err and err.count("\n") == 1
     assert not list(tmp_path.iterdir())

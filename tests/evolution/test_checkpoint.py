@@ -1,0 +1,79 @@
+"""Checkpoints: strict JSON, malformed content refused before anything is written."""
+
+import json
+import math
+
+import pytest
+
+from soldier_deap.arena import get_arena
+from soldier_deap.atomic import from_strict_json, to_strict_json
+from soldier_deap.evolution.algorithms import eaSoldier, new_state
+from soldier_deap.evolution.checkpoint import (
+    CheckpointError,
+    _digest,
+    check_same_run,
+    load_checkpoint,
+    read_checkpoint,
+    save_checkpoint,
+)
+from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
+
+
+@pytest.fixture(scope="module")
+def one_generation():
+    toolbox = make_toolbox(GPConfig(battles=6), get_arena(), seed=1)
+    state = new_state(toolbox, 8, 1)
+    eaSoldier(state, toolbox, 1)
+    return state, toolbox
+
+
+def test_non_finite_numbers_are_strings_in_the_file_and_floats_when_read(one_generation, tmp_path):
+    state, toolbox = one_generation
+    path = tmp_path / "c.json"
+    meta = {"values": [math.inf, -math.inf, math.nan, 1.5]}
+    save_checkpoint(path, state, meta)
+
+    def refuse(constant):
+        raise ValueError(constant)
+
+    json.loads(path.read_text(), parse_constant=refuse)  # strict JSON
+    _, read_meta = load_checkpoint(path, toolbox)
+    assert read_meta == {"values": [math.inf, -math.inf, math.nan, 1.5]}  # one math.nan
+    assert from_strict_json(to_strict_json(meta)) == read_meta
+
+
+def _craft(path, good, **changes):
+    body = {k: v for k, v in good.items() if k != "digest"}
+    body.update(changes)
+    path.write_text(json.dumps({**body, "digest": _digest(body)}))
+
+
+@pytest.mark.parametrize(
+    ("logbook", "reason"),
+    [
+        ([{}], "logbook entry 0 lacks gen, nevals, seconds, best, fitness, size"),
+        ([7], "logbook entry 0 is not an object"),
+        ("first", "logbook entry 0 is not an object"),
+    ],
+)
+def test_a_crafted_logbook_is_refused_when_loaded(one_generation, tmp_path, logbook, reason):
+    state, toolbox = one_generation
+    path = tmp_path / "c.json"
+    save_checkpoint(path, state, {})
+    good = read_checkpoint(path)
+    entry = dict(good["logbook"][0], gen=3)
+    _craft(path, good, logbook=logbook)
+    with pytest.raises(CheckpointError, match=f"malformed.*{reason}"):
+        load_checkpoint(path, toolbox)
+    _craft(path, good, logbook=[entry])
+    with pytest.raises(CheckpointError, match="logbook entry 0 is not generation 0's"):
+        load_checkpoint(path, toolbox)
+
+
+def test_a_resume_names_a_changed_map_and_ignores_the_budget():
+    old = {"map": "m.txt", "map_digest": "a" * 64, "seed": 1, "minutes": 4}
+    check_same_run("c.json", old, {**old, "minutes": 10})
+    with pytest.raises(CheckpointError, match=r"^c.json: the map 'm.txt' is not the one"):
+        check_same_run("c.json", old, {**old, "map_digest": "b" * 64})
+    with pytest.raises(CheckpointError, match=r"another run: \{'seed': \(1, 2\)\}"):
+        check_same_run("c.json", old, {**old, "seed": 2})
