@@ -13,6 +13,7 @@ an evolved program's turns and action.
 """
 
 import copy
+import difflib
 import importlib
 
 import numpy as np
@@ -113,15 +114,22 @@ def observe(view):
 
 
 def check_action(action, space):
-    """Return ``action`` (any int array-like of 3) as ``int64 [3]``.
+    """Return ``action`` (3 integers: a list, tuple or integer array) as ``int64 [3]``.
+
+    The test is the space's own ``contains``, on the action as given: as with
+    Gymnasium's spaces, floats (``0.9`` is not truncated to 0), strings,
+    other shapes and values out of range are refused, never converted.
 
     Raises:
         ValueError: When it is not in ``space`` (:func:`action_space`).
     """
-    array = np.asarray(action, dtype=np.int64).reshape(-1)
-    if not space.contains(array):
+    try:
+        inside = space.contains(action)
+    except (OverflowError, TypeError, ValueError):  # e.g. an int beyond 64 bits in a list
+        inside = False
+    if not inside:
         raise ValueError(f"action {action!r} is not in {space} (turn, look round, act)")
-    return array
+    return np.asarray(action).astype(np.int64).reshape(-1)
 
 
 def action_program(action):
@@ -239,12 +247,52 @@ def score_units(view, reward):
 REWARDS = ("points", "outcome")
 
 
+SEED_LIMIT = 2**64
+"""Run seeds are in ``0..2**64-1`` (RULES 11's streams take them as 64-bit words)."""
+BATTLE_LIMIT = 2**63
+"""Battle indices are in ``0..2**63-1`` (a battle record holds its index as ``int64``)."""
+OPTIONS = ("battle",)
+"""The keys ``reset(options=...)`` knows."""
+
+
+def _whole(value):
+    # a Python or numpy integer, not a bool (True is not battle 1) nor a float (1.7)
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
+def check_reset(seed, options):
+    """Check a reset's ``seed`` and ``options`` before anything changes.
+
+    Raises:
+        ValueError: For a seed or a battle index that is not a whole number in
+            range (:data:`SEED_LIMIT`, :data:`BATTLE_LIMIT`), options that are
+            not a dict, or an unknown option key (a misspelled ``"batle"``).
+    """
+    if seed is not None and not (_whole(seed) and 0 <= seed < SEED_LIMIT):
+        raise ValueError(f"seed must be an integer in 0..2**64-1, got {seed!r}")
+    if options is None:
+        return
+    if not isinstance(options, dict):
+        raise ValueError(f"options must be a dict or None, got {type(options).__name__}")
+    # Other keys are allowed (wrappers and PettingZoo's API test pass options of their
+    # own), but one that looks like a misspelled "battle" would pick another battle silently.
+    for key in options:
+        if key not in OPTIONS and isinstance(key, str):
+            close = difflib.get_close_matches(key.lower(), OPTIONS, n=1, cutoff=0.6)
+            if close:
+                raise ValueError(f"unknown reset option {key!r}: did you mean {close[0]!r}?")
+    battle = options.get("battle")
+    if battle is not None and not (_whole(battle) and 0 <= battle < BATTLE_LIMIT):
+        raise ValueError(f"options['battle'] must be an integer in 0..2**63-1, got {battle!r}")
+
+
 class Schedule:
     """Which battle a reset plays: the run seed and the battle index.
 
     ``reset(seed=s)`` starts run ``s`` at battle 0; ``options={"battle": i}``
     picks battle ``i``; a reset without either plays the next battle of the
     run. The first reset without a seed draws the run seed with ``draw``.
+    Seeds and options are checked (:func:`check_reset`).
     """
 
     def __init__(self):
@@ -253,6 +301,9 @@ class Schedule:
 
     def pick(self, seed, options, draw):
         """Return ``(seed, battle)`` of the battle this reset plays."""
+        check_reset(seed, options)
+        if seed is None and self.next >= BATTLE_LIMIT and (options or {}).get("battle") is None:
+            raise ValueError("the run has no battle after 2**63-1: reset with a seed or a battle")
         if seed is not None:
             self.seed, self.next = int(seed), 0
         elif self.seed is None:

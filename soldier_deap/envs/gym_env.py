@@ -64,7 +64,12 @@ class SoldierEnv(gym.Env):
         return self.battle.good.health >= codes.DEAD or self.battle.bad.health >= codes.DEAD
 
     def reset(self, *, seed=None, options=None):
-        """Start a battle; return ``(observation, info)`` (see the class doc)."""
+        """Start a battle; return ``(observation, info)`` (see the class doc).
+
+        Raises ``ValueError`` for a seed or options out of range or unknown
+        (:func:`soldier_deap.envs.core.check_reset`), before anything changes.
+        """
+        core.check_reset(seed, options)
         super().reset(seed=seed)
         run, index = self._schedule.pick(seed, options, lambda: self.np_random.integers(2**63))
         self.battle = Battle([core.action_program(core.NOOP)], self.arena, self.rules, run, index)

@@ -107,11 +107,17 @@ class SoldierParallelEnv(ParallelEnv):
             and ``infos[agent]["record"]`` the agent's record at the end.
 
         Raises:
-            ValueError: On an action outside the action space.
+            ValueError: On an action outside the action space, or for an agent
+                that is not in the battle.
             RuntimeError: When the battle is over or was not reset.
         """
         if not self.agents:
             raise RuntimeError("the battle is over (or not started): call reset()")
+        if not isinstance(actions, dict):
+            raise ValueError(f"actions must be a dict of agent -> action, got {actions!r}")
+        unknown = sorted(map(repr, set(actions) - set(self.agents)))
+        if unknown:  # a misspelled agent would otherwise do nothing, silently
+            raise ValueError(f"no agent {', '.join(unknown)} (agents: {self.agents})")
         chosen = {
             a: core.check_action(actions.get(a, core.NOOP), self._action_spaces[a])
             for a in self.agents
