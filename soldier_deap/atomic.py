@@ -84,9 +84,19 @@ def write_text(path, text, fsync=False):
                 handle.flush()
                 os.fsync(handle.fileno())
         os.replace(tmp, path)
+    except OSError as error:  # a full disk, a read-only folder: name the file meant
+        _discard(tmp)
+        raise _about(error, path) from None
     except BaseException:  # Ctrl-C included: never leave the temporary file behind
         _discard(tmp)
         raise
+
+
+def _about(error, path):
+    """The same ``OSError``, naming ``path`` (not the temporary file) when it named a file."""
+    if error.errno is None or error.filename is None:
+        return error
+    return type(error)(error.errno, error.strerror, path)
 
 
 def to_strict_json(data):
@@ -140,6 +150,9 @@ def save_figure(fig, path, **savefig):
     try:
         fig.savefig(tmp, **savefig)
         os.replace(tmp, path)
+    except OSError as error:
+        _discard(tmp)
+        raise _about(error, path) from None
     except BaseException:
         _discard(tmp)
         raise

@@ -20,7 +20,7 @@ from soldier_deap.argtypes import (
     delay,
 )
 from soldier_deap.argtypes import seed as seed_type
-from soldier_deap.atomic import os_error_message
+from soldier_deap.atomic import dumps, from_strict_json, os_error_message, read_input
 from soldier_deap.evolution.parallel import WorkerLost
 from soldier_deap.programs.files import BehaviourFileError, example_names, load_behaviour
 from soldier_deap.programs.parse import ProgramSyntaxError
@@ -87,7 +87,7 @@ def _cmd_test(args):
         out = scores.summary(tally)
         out.update(program=args.program, set=behaviour.set_name, map=arena.map.name)
         out.update(seed=args.seed, engine=args.engine, first_battle=rng.TEST_FIRST_BATTLE)
-        print(json.dumps(out, indent=2))
+        print(dumps(out, indent=2))
     else:
         print(
             f"{args.program} ({behaviour.set_name} set) on map {arena.map.name}, seed {args.seed}"
@@ -177,17 +177,17 @@ def _cmd_plot(args):
 def _read_run_log(path):
     entries = []
     try:
-        with open(path, encoding="utf-8") as handle:
-            for number, line in enumerate(handle, 1):
-                if line.strip():
-                    try:
-                        entries.append(json.loads(line))
-                    except json.JSONDecodeError as error:
-                        raise BehaviourFileError(
-                            f"{path}:{number}: not a log line ({error})"
-                        ) from None
+        text = read_input(path, "run log").decode("utf-8")
     except FileNotFoundError:
         raise FileNotFoundError(f"no run log {path!r}") from None
+    except UnicodeDecodeError as error:
+        raise BehaviourFileError(f"{path}: not UTF-8 text ({error.reason})") from None
+    for number, line in enumerate(text.split("\n"), 1):
+        if line.strip():
+            try:
+                entries.append(from_strict_json(json.loads(line)))
+            except (json.JSONDecodeError, RecursionError) as error:
+                raise BehaviourFileError(f"{path}:{number}: not a log line ({error})") from None
     if not entries:
         raise BehaviourFileError(f"{path}: the log holds no generation")
     return entries

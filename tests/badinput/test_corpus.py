@@ -25,6 +25,7 @@ def corpus(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     os.mkdir("adir")
     os.mkfifo("fifo")
+    os.mkfifo("fifo.jsonl")
     os.symlink("loop", "loop")
     with open("afile", "w") as handle:
         handle.write("not a folder\n")
@@ -162,6 +163,14 @@ CASES = {
     "plot a folder without a log": (
         ["plot", "adir", "--out", "p.png"],
         "soldier-deap: error: no run log 'adir/log.jsonl'",
+    ),
+    "plot a FIFO as a run log (no hang)": (
+        ["plot", "fifo.jsonl", "--out", "p.png"],
+        "soldier-deap: error: fifo.jsonl: not a regular file (a device, FIFO or socket)",
+    ),
+    "plot to a folder": (
+        ["plot", "taken", "--out", "adir/x.png/"],
+        "soldier-deap: error: --out must name a .png file, got 'adir/x.png/'",
     ),
     "unknown option": (
         ["test", "scout", "--bogus"],

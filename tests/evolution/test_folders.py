@@ -139,12 +139,13 @@ def test_a_failed_write_leaves_no_temporary_file(tmp_path, monkeypatch):
     target = tmp_path / "c.json"
     target.write_text("old")
 
-    def fail(*args):
-        raise OSError(28, "No space left on device")
+    def fail(source, destination):
+        raise OSError(28, "No space left on device", source)  # names the temporary file
 
     monkeypatch.setattr(os, "replace", fail)
-    with pytest.raises(OSError, match="No space left"):
+    with pytest.raises(OSError, match="No space left") as raised:
         write_text(target, "new")
+    assert raised.value.filename == str(target)  # the message names the file meant
     assert os.listdir(tmp_path) == ["c.json"] and target.read_text() == "old"
 
 
