@@ -170,9 +170,18 @@ def test_a_second_invocation_runs_nothing_and_an_unfinished_run_resumes(pipeline
 
 
 def test_each_technique_parses_as_its_experiment_script():
+    from soldier_deap.evolution.presets import PRESETS
+    from soldier_deap.evolution.run import resolve_preset
+
     for name, technique in TECHNIQUES.items():
-        args = paper_tables.technique_args(name, ["--seed", "5"])
+        args = resolve_preset(
+            paper_tables.technique_args(name, ["--seed", "5", "--preset", "paper"])
+        )
         assert (args.set_name, args.fitness) == (technique.set_name, technique.fitness)
+        # under another preset a staged technique takes that preset's fitness
+        args = resolve_preset(paper_tables.technique_args(name, ["--preset", "strong"]))
+        strong = PRESETS["strong"]["fitness"]
+        assert args.fitness == (strong if technique.fitness == "staged" else technique.fitness)
         assert getattr(args, "context", None) == technique.context
         if technique.context:
             assert args.evolve_contexts == technique.evolve_contexts

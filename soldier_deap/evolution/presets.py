@@ -6,7 +6,7 @@ so an option given on the command line still wins over its preset.
 
 - ``paper``: the settings as the paper writes them and ``RULES.md`` pins them:
   tournaments of two on the staged fitness, 120 battles an evaluation, no
-  islands, no retest.
+  islands, no retest; contextual specialization from random trees.
 - ``strong`` (the default): what issue 13's study found best (``docs/quality.md``).
 """
 
@@ -18,6 +18,7 @@ PRESETS = {
         "battles": 120,
         "islands": 1,
         "retest": 0,
+        "specialize_start": "random",
     },
     "strong": {
         "fitness": "staged-wins",
@@ -26,6 +27,7 @@ PRESETS = {
         "battles": 120,
         "islands": 1,
         "retest": 0,
+        "specialize_start": "mutants",
     },
 }
 """Preset name -> settings (``argparse`` destinations -> values)."""

@@ -23,7 +23,7 @@ from soldier_deap.argtypes import (
     positive_minutes,
 )
 from soldier_deap.atomic import dumps, write_json
-from soldier_deap.evolution import folders, parallel
+from soldier_deap.evolution import folders, parallel, presets, selection
 from soldier_deap.evolution.algorithms import describe, eaSoldier, new_state
 from soldier_deap.evolution.cgp import CGPConfig, cgp_extra_step, make_cgp_toolbox, tied_toolbox
 from soldier_deap.evolution.checkpoint import (
@@ -38,21 +38,66 @@ from soldier_deap.programs.files import format_genes, save_behaviour
 from soldier_deap.rules import DEFAULT_RULES
 
 
-def add_run_arguments(parser, set_name="stack", fitness=scores.DEFAULT_FITNESS):
-    """Add the options of a GP run to an ``argparse`` parser."""
+def add_run_arguments(parser, set_name="stack", fitness=None):
+    """Add the options of a GP run to an ``argparse`` parser.
+
+    The search settings (``--fitness``, ``--selection``, ``--tournament``,
+    ``--battles``, ``--islands``, ``--retest``) default to ``None`` and are
+    filled from ``--preset`` by :func:`resolve_preset` (``fitness``, when given,
+    is the script's own default and wins over the preset's).
+    """
     parser.add_argument(
         "--set", dest="set_name", default=set_name, choices=("plain", "stack", "typed")
     )
-    parser.add_argument("--fitness", default=fitness, choices=sorted(scores.FITNESSES))
+    parser.add_argument(
+        "--preset",
+        default=presets.DEFAULT_PRESET,
+        choices=sorted(presets.PRESETS),
+        help="search settings: 'paper' as the paper writes them, 'strong' the study's best"
+        f" (docs/quality.md); options given here win (default {presets.DEFAULT_PRESET})",
+    )
+    parser.add_argument(
+        "--fitness", default=fitness, choices=sorted(scores.FITNESSES), help="(from --preset)"
+    )
+    parser.add_argument(
+        "--selection",
+        default=None,
+        choices=selection.SELECTIONS,
+        help="parent selection (from --preset): tournament, double tournament (bloat"
+        " control) or lexicase over the generation's battles",
+    )
+    parser.add_argument(
+        "--tournament", type=positive_int, default=None, help="tournament size (from --preset)"
+    )
+    parser.add_argument(
+        "--islands", type=positive_int, default=None, help="demes with ring migration"
+    )
+    parser.add_argument(
+        "--migrate-every", type=positive_int, default=10, metavar="G", help="with --islands"
+    )
+    parser.add_argument(
+        "--retest",
+        type=non_negative_int,
+        default=None,
+        metavar="B",
+        help="play the 10 best of each generation on B more battles (from --preset)",
+    )
     parser.add_argument("--population", type=positive_int, default=2000)
     parser.add_argument("--generations", type=positive_int, default=1000)
     parser.add_argument(
         "--minutes", type=positive_minutes, default=None, help="stop after this long"
     )
     parser.add_argument("--seed", type=non_negative_int, default=0)
-    parser.add_argument("--map", default=DEFAULT_MAP, help="shipped map name or map file")
+    parser.add_argument(
+        "--map",
+        default=DEFAULT_MAP,
+        help="shipped map name or map file; several, separated by commas, spread the"
+        " battles of every evaluation evenly over them (the final test is on the first)",
+    )
     parser.add_argument("--out", default=None, help="output folder (default runs/SET-SEED)")
-    parser.add_argument("--battles", type=positive_int, default=120, help="battles per evaluation")
+    parser.add_argument(
+        "--battles", type=positive_int, default=None, help="battles per evaluation (from --preset)"
+    )
     parser.add_argument("--elites", type=non_negative_int, default=1)
     parser.add_argument("--checkpoint-every", type=positive_int, default=1, metavar="K")
     parser.add_argument("--resume", default=None, metavar="FILE", help="continue a checkpoint")
@@ -123,6 +168,13 @@ def add_cgp_arguments(parser, context="rooms", evolve_contexts=False):
     parser.add_argument("--specialize-every", type=non_negative_int, default=25, metavar="G")
     parser.add_argument("--refine-every", type=non_negative_int, default=25, metavar="G")
     parser.add_argument(
+        "--specialize-start",
+        choices=("random", "mutants"),
+        default=None,
+        help="specialization's candidates: random trees (the paper) or mutants of the gene"
+        " that holds their context (from --preset)",
+    )
+    parser.add_argument(
         "--specialize-budget",
         type=_budget,
         default=(100, 200, 400),
@@ -132,8 +184,41 @@ def add_cgp_arguments(parser, context="rooms", evolve_contexts=False):
     return parser
 
 
+def map_names(text):
+    """The maps of ``--map``: one name or file, or several separated by commas.
+
+    Raises:
+        ValueError: For an empty name (``"paper,"``) or the same map twice.
+    """
+    names = [name.strip() for name in str(text).split(",")]
+    if any(not name for name in names):
+        raise ValueError(f"--map {text!r}: an empty map name")
+    if len(set(names)) != len(names):
+        raise ValueError(f"--map {text!r}: a map named twice")
+    return names
+
+
+def resolve_preset(args):
+    """Fill the search settings of ``args`` left at ``None`` from ``args.preset``."""
+    preset = presets.PRESETS[getattr(args, "preset", None) or presets.DEFAULT_PRESET]
+    for name, value in preset.items():
+        if getattr(args, name, None) is None:
+            setattr(args, name, value)
+    return args
+
+
 def _config(args):
-    gp_config = GPConfig(set_name=args.set_name, fitness=args.fitness, battles=args.battles)
+    resolve_preset(args)
+    gp_config = GPConfig(
+        set_name=args.set_name,
+        fitness=args.fitness,
+        battles=args.battles,
+        selection=args.selection,
+        tournament=args.tournament,
+        islands=args.islands,
+        migrate_every=args.migrate_every,
+        retest=args.retest,
+    )
     if getattr(args, "context", None) is None:
         return gp_config
     return CGPConfig(
@@ -145,12 +230,13 @@ def _config(args):
         warm_share=args.warm_share,
         evolve_contexts=args.evolve_contexts,
         specialize_every=args.specialize_every,
-        specialize_options=tuple(
-            zip(
+        specialize_options=(
+            *zip(
                 ("fixed_generations", "patience", "max_generations"),
                 args.specialize_budget,
                 strict=True,
-            )
+            ),
+            ("start", args.specialize_start),
         ),
         refine_every=args.refine_every,
     )
@@ -164,6 +250,7 @@ def _meta(args, config):
             "evolve_contexts": config.evolve_contexts,
             "gene_start": config.gene_start,
             "warm_share": config.warm_share,
+            "specialize_start": dict(config.specialize_options).get("start"),
         }
     return {
         **extra,
@@ -173,6 +260,11 @@ def _meta(args, config):
         "seed": args.seed,
         "population": args.population,
         "battles": args.battles,
+        "selection": config.gp.selection if isinstance(config, CGPConfig) else config.selection,
+        "tournament": args.tournament,
+        "islands": args.islands,
+        "migrate_every": args.migrate_every,
+        "retest": args.retest,
         "elites": args.elites,
         "rules": DEFAULT_RULES.to_dict(),
     }
@@ -192,14 +284,16 @@ def run(args, out=sys.stdout):
     """Run the GP described by parsed ``args``; return the result dict (also ``test.json``)."""
     config = _config(args)
     check_run_options(args)
-    arena = get_arena(args.map)
+    arenas = [get_arena(name) for name in map_names(args.map)]
+    arena = arenas[0]  # the map of the final test
     if isinstance(config, CGPConfig):
-        toolbox = make_cgp_toolbox(config, arena, DEFAULT_RULES, args.seed)
+        toolbox = make_cgp_toolbox(config, arenas, DEFAULT_RULES, args.seed)
         extra_step = cgp_extra_step
     else:
-        toolbox = make_toolbox(config, arena, DEFAULT_RULES, args.seed)
+        toolbox = make_toolbox(config, arenas, DEFAULT_RULES, args.seed)
         extra_step = None
-    meta = {**_meta(args, config), "map_digest": folders.map_digest(arena.map)}
+    digest = ",".join(folders.map_digest(a.map) for a in arenas)
+    meta = {**_meta(args, config), "map_digest": digest}
     if args.resume:
         state, old_meta = load_checkpoint(args.resume, toolbox)
         check_same_run(args.resume, old_meta, meta)
@@ -378,7 +472,7 @@ def finish(state, toolbox, arena, args, folder, out, interrupted=False):
 def main(
     argv=None,
     set_name="stack",
-    fitness=scores.DEFAULT_FITNESS,
+    fitness=None,
     description=None,
     context=None,
     evolve_contexts=False,

@@ -1,0 +1,204 @@
+"""Issue 13's search options: lexicase, double tournaments, islands, retest, presets."""
+
+import argparse
+import random
+
+import numpy as np
+import pytest
+from deap import base, creator
+
+from soldier_deap.arena import get_arena
+from soldier_deap.evolution import presets
+from soldier_deap.evolution.algorithms import (
+    RETEST_FIRST_BATTLE,
+    demes,
+    eaSoldier,
+    new_state,
+    retest,
+    vary_islands,
+)
+from soldier_deap.evolution.checkpoint import load_checkpoint, save_checkpoint
+from soldier_deap.evolution.evaluate import evaluate_population, tallies_of
+from soldier_deap.evolution.run import add_run_arguments, resolve_preset
+from soldier_deap.evolution.selection import SELECTIONS, register_selection, selLexicase
+from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
+
+
+class Case:
+    """An individual with case scores only, for selection tests."""
+
+    def __init__(self, name, cases):
+        self.name = name
+        self.cases = np.asarray(cases, dtype=np.int8)
+
+
+def naive_lexicase(individuals, k, rng):
+    # The textbook algorithm, on Python lists, with the same draws as selLexicase.
+    picks = []
+    order = list(range(len(individuals[0].cases)))
+    for _ in range(k):
+        rng.shuffle(order)
+        pool = list(individuals)
+        for case in order:
+            best = max(int(ind.cases[case]) for ind in pool)
+            pool = [ind for ind in pool if int(ind.cases[case]) == best]
+            if len(pool) == 1:
+                break
+        picks.append(pool[rng.randrange(len(pool))])
+    return picks
+
+
+def test_lexicase_agrees_with_the_textbook_algorithm():
+    rng = np.random.default_rng(3)
+    people = [Case(i, rng.integers(0, 5, size=30)) for i in range(40)]
+    random.seed(11)
+    ours = selLexicase(people, 200)
+    expected = naive_lexicase(people, 200, random.Random(11))
+    assert [p.name for p in ours] == [p.name for p in expected]
+    assert len({p.name for p in ours}) > 5  # it keeps many specialists
+
+
+def test_lexicase_always_picks_an_individual_best_on_every_battle():
+    people = [Case(0, [1, 2, 0, 3]), Case(1, [4, 4, 1, 3]), Case(2, [0, 4, 1, 1])]
+    random.seed(0)
+    assert {p.name for p in selLexicase(people, 50)} == {1}
+    # a specialist best on one battle only is picked when that battle comes first
+    people.append(Case(3, [0, 0, 2, 0]))
+    assert {p.name for p in selLexicase(people, 200)} == {1, 3}
+
+
+def test_lexicase_needs_individuals_and_unknown_selection_is_refused():
+    with pytest.raises(ValueError, match="needs individuals"):
+        selLexicase([], 1)
+    with pytest.raises(ValueError, match="unknown selection 'best'; known: tournament"):
+        register_selection(base.Toolbox(), "best", 2)
+    with pytest.raises(ValueError, match="unknown selection"):
+        GPConfig(selection="best")
+
+
+def test_demes_cut_the_population_into_contiguous_near_equal_parts():
+    parts = demes(10, 3)
+    assert [list(p) for p in parts] == [[0, 1, 2, 3], [4, 5, 6], [7, 8, 9]]
+    assert [list(p) for p in demes(3, 5)] == [[0], [1], [2]]
+
+
+def _tagged_toolbox():
+    if not hasattr(creator, "FitnessSelTest"):
+        creator.create("FitnessSelTest", base.Fitness, weights=(1.0,))
+        creator.create("TaggedSelTest", list, fitness=creator.FitnessSelTest, tally=None)
+    toolbox = base.Toolbox()
+    register_selection(toolbox, "tournament", 2)
+    toolbox.register("clone", lambda ind: creator.TaggedSelTest(ind))
+
+    def mate(a, b):
+        return a, b  # children keep their parents' tags
+
+    toolbox.register("mate", mate)
+    toolbox.register("mutate", lambda a: (a,))
+    return toolbox
+
+
+def test_islands_breed_apart_and_migrate_their_best_along_a_ring():
+    toolbox = _tagged_toolbox()
+    population = []
+    for i in range(12):
+        ind = creator.TaggedSelTest([i // 4, i])  # [deme, id]; demes of 4
+        ind.fitness.values = (float(i % 4),)  # the last of each deme is its best
+        population.append(ind)
+    random.seed(2)
+    kids = vary_islands(population, toolbox, 11, 0.8, 0.15, 3, migrate=False)
+    assert len(kids) == 11
+    assert [k[0] for k in kids] == [0] * 4 + [1] * 4 + [2] * 3  # each from its own deme
+    random.seed(2)
+    kids = vary_islands(population, toolbox, 12, 0.8, 0.15, 3, migrate=True)
+    for d in range(3):
+        own = [k for k in kids[4 * d : 4 * d + 4] if k[0] == d]
+        migrants = [k for k in kids[4 * d : 4 * d + 4] if k[0] != d]
+        assert len(own) >= 3
+        # the migrant is the best of the deme before it in the ring
+        assert [tuple(m) for m in migrants] in ([], [((d - 1) % 3, 4 * ((d - 1) % 3) + 3)])
+    assert any(k[0] != i // 4 for i, k in enumerate(kids))
+    assert all(not k.fitness.valid for k in kids)
+
+
+def test_retest_scores_the_best_on_more_battles():
+    toolbox = make_toolbox(GPConfig(battles=10), get_arena(), seed=4)
+    state = new_state(toolbox, 20, 4)
+    evaluate_population(state.population, toolbox.spec, 2)
+    before = {id(ind): ind.tally for ind in state.population}
+    before_fitness = {id(ind): toolbox.clone(ind).fitness for ind in state.population}
+    chosen = retest(state.population, toolbox, 2, 3, 30)
+    assert len(chosen) == 3
+    # the three were the best on the generation's battles
+    others = [ind for ind in state.population if all(ind is not c for c in chosen)]
+    assert min(before_fitness[id(c)] for c in chosen) >= max(ind.fitness for ind in others)
+    from dataclasses import replace
+
+    for ind in chosen:
+        (extra,) = tallies_of(
+            [ind],
+            replace(toolbox.spec, battles=30),
+            2,
+            first_battle=RETEST_FIRST_BATTLE + 2 * 30,
+        )
+        assert ind.tally == before[id(ind)] + extra
+        assert ind.tally.n == 40
+    with pytest.raises(ValueError, match="retest"):
+        GPConfig(retest=-1)
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        dict(selection="lexicase"),
+        dict(selection="double"),
+        dict(islands=3, migrate_every=1),
+        dict(retest=20),
+        dict(fitness="staged-wins"),
+    ],
+)
+def test_every_search_option_is_seeded_and_resumes_exactly(options, tmp_path):
+    def toolbox():
+        return make_toolbox(GPConfig(battles=12, **options), get_arena(), seed=9)
+
+    def hof(state):
+        return [(str(ind), ind.fitness.values) for ind in state.hall_of_fame]
+
+    straight = eaSoldier(new_state(toolbox(), 24, 9), toolbox(), 4)
+    again = eaSoldier(new_state(toolbox(), 24, 9), toolbox(), 4)
+    assert hof(straight) == hof(again)
+    first = eaSoldier(new_state(toolbox(), 24, 9), toolbox(), 2)
+    path = tmp_path / "checkpoint.json"
+    save_checkpoint(path, first, {})
+    tb = toolbox()
+    state, _ = load_checkpoint(path, tb)
+    resumed = eaSoldier(state, tb, 4)
+    assert hof(resumed) == hof(straight)
+    assert [str(i) for i in resumed.population] == [str(i) for i in straight.population]
+
+
+def test_presets_fill_what_the_command_line_leaves_open():
+    parser = add_run_arguments(argparse.ArgumentParser())
+    args = resolve_preset(parser.parse_args(["--preset", "paper"]))
+    assert (args.fitness, args.selection, args.tournament, args.battles) == (
+        "staged",
+        "tournament",
+        2,
+        120,
+    )
+    args = resolve_preset(parser.parse_args(["--preset", "paper", "--fitness", "points"]))
+    assert args.fitness == "points" and args.selection == "tournament"
+    args = resolve_preset(parser.parse_args([]))
+    for name, value in presets.PRESETS[presets.DEFAULT_PRESET].items():
+        assert getattr(args, name) == value, name
+    for preset in presets.PRESETS.values():
+        assert preset["selection"] in SELECTIONS
+        GPConfig(
+            fitness=preset["fitness"],
+            selection=preset["selection"],
+            tournament=preset["tournament"],
+            islands=preset["islands"],
+            retest=preset["retest"],
+        )
+    with pytest.raises(ValueError, match="unknown preset"):
+        presets.apply_preset(parser, "nope")
