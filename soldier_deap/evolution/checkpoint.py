@@ -7,11 +7,13 @@ detects a damaged file, and a ``format`` field a foreign one; either is
 refused with a :class:`CheckpointError` that names the file.
 """
 
+import copy
 import hashlib
 import json
 import os
+import threading
 
-from deap import tools
+from deap import gp, tools
 
 from soldier_deap import scores
 from soldier_deap.atomic import (
@@ -52,43 +54,130 @@ def _individual(entry, individual, pset):
     return ind
 
 
-def _entry(ind):
+def _snapshot_of(ind):
+    # Copies of what the next generation may change: the node lists (a C-level list
+    # copy; the nodes themselves are never changed in place), fitness values, tally.
     if isinstance(ind, list) and ind and isinstance(ind[0], Gene):
-        content = {"genes": [{"point": g.point, "program": str(g.tree)} for g in ind]}
+        content = [
+            (None if g.point is None else list(g.point), gp.PrimitiveTree(g.tree)) for g in ind
+        ]
     else:
-        content = {"program": str(ind)}
+        content = gp.PrimitiveTree(ind)
+    fitness = ind.fitness.values if ind.fitness.valid else None
+    return content, fitness, getattr(ind, "tally", None)
+
+
+def _entry(snapshot):
+    content, fitness, tally = snapshot
+    if isinstance(content, list) and not isinstance(content, gp.PrimitiveTree):
+        entry = {"genes": [{"point": point, "program": str(tree)} for point, tree in content]}
+    else:
+        entry = {"program": str(content)}
     return {
-        **content,
-        "fitness": list(ind.fitness.values) if ind.fitness.valid else None,
-        "tally": ind.tally.to_dict() if getattr(ind, "tally", None) is not None else None,
+        **entry,
+        "fitness": list(fitness) if fitness is not None else None,
+        "tally": tally.to_dict() if tally is not None else None,
     }
 
 
-def state_to_json(state, meta):
-    """Return the JSON-ready dict of ``state``; ``meta`` (JSON-ready) describes the run."""
+def snapshot(state, meta):
+    """Return a copy of what a checkpoint of ``state`` holds, quick to take.
+
+    The slow part (each program's text, the JSON) is left to :func:`snapshot_to_json`,
+    so it can run in a background thread while the next generation changes ``state``.
+    """
     version, internal, gauss = state.random_state
+    return {
+        "meta": copy.deepcopy(meta),
+        "generation": state.generation,
+        "elapsed": state.elapsed,
+        "population": [_snapshot_of(ind) for ind in state.population],
+        "maxsize": state.hall_of_fame.maxsize,
+        "hall_of_fame": [_snapshot_of(ind) for ind in state.hall_of_fame],
+        "logbook": copy.deepcopy(logbook_entries(state.logbook)),
+        "random_state": [version, list(internal), gauss],
+        "extra": copy.deepcopy(state.extra),
+    }
+
+
+def snapshot_to_json(snap):
+    """Return the JSON-ready dict (with its digest) of a :func:`snapshot`."""
     body = {
         "format": FORMAT,
         "version": VERSION,
-        "meta": meta,
-        "generation": state.generation,
-        "elapsed": state.elapsed,
-        "population": [_entry(ind) for ind in state.population],
+        "meta": snap["meta"],
+        "generation": snap["generation"],
+        "elapsed": snap["elapsed"],
+        "population": [_entry(e) for e in snap["population"]],
         "hall_of_fame": {
-            "maxsize": state.hall_of_fame.maxsize,
-            "items": [_entry(ind) for ind in state.hall_of_fame],
+            "maxsize": snap["maxsize"],
+            "items": [_entry(e) for e in snap["hall_of_fame"]],
         },
-        "logbook": logbook_entries(state.logbook),
-        "random_state": [version, list(internal), gauss],
-        "extra": state.extra,
+        "logbook": snap["logbook"],
+        "random_state": snap["random_state"],
+        "extra": snap["extra"],
     }
     body = to_strict_json(body)  # an overflowed fitness is "Infinity", not Infinity
     return {**body, "digest": _digest(body)}
 
 
-def save_checkpoint(path, state, meta):
-    """Write ``state`` to ``path`` atomically (temporary file, fsync, rename)."""
-    write_text(path, dumps(state_to_json(state, meta)), fsync=True)
+def state_to_json(state, meta):
+    """Return the JSON-ready dict of ``state``; ``meta`` (JSON-ready) describes the run."""
+    return snapshot_to_json(snapshot(state, meta))
+
+
+class _Writer:
+    """One background thread writing checkpoints, one at a time, in the order asked."""
+
+    def __init__(self):
+        self.thread = None
+        self.error = None
+
+    def join(self):
+        if self.thread is not None:
+            self.thread.join()  # a Ctrl-C here leaves the write going; the next join waits
+            self.thread = None
+
+    def wait(self):
+        self.join()
+        if self.error is not None:
+            error, self.error = self.error, None
+            raise error
+
+    def start(self, path, snap):
+        self.wait()  # the previous write first: writes of one path never overlap
+
+        def write():
+            try:
+                write_text(path, dumps(snapshot_to_json(snap)), fsync=True)
+            except BaseException as error:  # raised in the main thread by the next wait()
+                self.error = error
+
+        # not a daemon: the interpreter waits for a write in progress before it exits
+        self.thread = threading.Thread(target=write, name="checkpoint-writer")
+        self.thread.start()
+
+
+_WRITER = _Writer()
+
+
+def save_checkpoint(path, state, meta, wait=True):
+    """Write ``state`` to ``path`` atomically (temporary file, fsync, rename).
+
+    ``wait=False`` takes a :func:`snapshot` and writes it in a background
+    thread, so a run goes on with its next generation meanwhile; the write is
+    as atomic, and an error in it is raised by the next call (or by
+    :func:`wait_for_checkpoints`). Every call first waits for the previous
+    write, so the last checkpoint asked for is the one on disk.
+    """
+    _WRITER.start(os.fspath(path), snapshot(state, meta))
+    if wait:
+        _WRITER.wait()
+
+
+def wait_for_checkpoints():
+    """Wait for a background checkpoint write; raise its error, if it failed."""
+    _WRITER.wait()
 
 
 def read_checkpoint(path):
@@ -97,6 +186,7 @@ def read_checkpoint(path):
     Raises :class:`CheckpointError` for a missing, damaged or foreign file.
     """
     path = os.fspath(path)
+    _WRITER.join()  # a write of this process in progress: read what it writes
     try:
         data = json.loads(read_input(path, "checkpoint", limit=2**31).decode("utf-8"))
     except FileNotFoundError:

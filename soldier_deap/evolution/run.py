@@ -330,7 +330,7 @@ def run(args, out=sys.stdout):
         with open(log_path, "a", encoding="utf-8") as log:
             log.write(dumps(entry) + "\n")
         if state.generation % args.checkpoint_every == 0:
-            save_checkpoint(checkpoint, state, meta)
+            save_checkpoint(checkpoint, state, meta, wait=False)  # written meanwhile
 
     def on_untie(state):
         save_checkpoint(checkpoint, state, meta)

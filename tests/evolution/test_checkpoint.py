@@ -2,11 +2,14 @@
 
 import json
 import math
+import os
+import threading
 
 import pytest
 
 from soldier_deap.arena import get_arena
 from soldier_deap.atomic import from_strict_json, to_strict_json
+from soldier_deap.evolution import checkpoint
 from soldier_deap.evolution.algorithms import eaSoldier, new_state
 from soldier_deap.evolution.checkpoint import (
     CheckpointError,
@@ -15,6 +18,7 @@ from soldier_deap.evolution.checkpoint import (
     load_checkpoint,
     read_checkpoint,
     save_checkpoint,
+    wait_for_checkpoints,
 )
 from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
 
@@ -77,3 +81,54 @@ def test_a_resume_names_a_changed_map_and_ignores_the_budget():
         check_same_run("c.json", old, {**old, "map_digest": "b" * 64})
     with pytest.raises(CheckpointError, match=r"another run: \{'seed': \(1, 2\)\}"):
         check_same_run("c.json", old, {**old, "seed": 2})
+
+
+def test_a_background_checkpoint_is_the_state_when_asked_not_after(
+    one_generation, tmp_path, monkeypatch
+):
+    state, toolbox = one_generation
+    now, later = tmp_path / "now.json", tmp_path / "later.json"
+    save_checkpoint(now, state, {"m": 1})  # what the checkpoint must hold
+    population = [toolbox.clone(ind) for ind in state.population]
+    saved, state.population = state.population, population
+    go = threading.Event()
+    serialise = checkpoint.snapshot_to_json
+
+    def after_the_changes(snap):  # the writer thread works only once the state changed
+        assert go.wait(30)
+        return serialise(snap)
+
+    monkeypatch.setattr(checkpoint, "snapshot_to_json", after_the_changes)
+    try:
+        save_checkpoint(later, state, {"m": 1}, wait=False)
+        for ind in population:  # the next generation evaluates them in place meanwhile
+            ind.fitness.values = (1.0, 2.0)
+        state.extra["changed"] = True
+        go.set()
+        wait_for_checkpoints()
+    finally:
+        state.population = saved
+        state.extra.pop("changed", None)
+    assert later.read_text() == now.read_text()
+
+
+def test_a_failed_background_write_is_raised_by_the_next_call(
+    one_generation, tmp_path, monkeypatch
+):
+    state, _ = one_generation
+    path = tmp_path / "c.json"
+    save_checkpoint(path, state, {"n": 1})
+    before = path.read_bytes()
+    real = os.replace
+
+    def fail(source, destination):
+        raise OSError(28, "No space left on device", source)
+
+    monkeypatch.setattr(os, "replace", fail)
+    save_checkpoint(path, state, {"n": 2}, wait=False)  # returns at once
+    with pytest.raises(OSError, match="No space left") as raised:
+        wait_for_checkpoints()
+    assert raised.value.filename == str(path)
+    monkeypatch.setattr(os, "replace", real)
+    assert path.read_bytes() == before and os.listdir(tmp_path) == ["c.json"]
+    wait_for_checkpoints()  # the error was raised once, not again
