@@ -1,6 +1,8 @@
 """The numba battle loop and bytecode interpreter of the fast engine.
 
-Arrays in, arrays out: :func:`play_jobs` plays ``individuals x battles`` jobs,
+Arrays in, arrays out: :func:`play_jobs` plays ``individuals x battles`` jobs
+(the individuals named by an index array, so that :mod:`.play` plays each
+distinct behaviour once),
 spread over the cores with ``prange``, each job one battle of one individual,
 and writes one row of :data:`OUT_COLUMNS` per job. :func:`play_block` is the
 reference engine (:mod:`soldier_deap.engine.reference`) restated on scalars,
@@ -159,11 +161,11 @@ def select_gene(sel, ind, tab, m, gcell, gface, ghealth, seen, hurt_it, ecell, b
 
 
 @njit
-def play_block(prog, sel, tab, rl, seed_mix, battles, first, jobs, k, blocks, value_depth,
+def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, blocks, value_depth,
                counting, icount, out):  # fmt: skip
     """Play jobs ``k, k + blocks, k + 2 * blocks, ...`` below ``jobs``; write their rows of ``out``.
 
-    Job ``j`` is battle ``first + j % battles`` of individual ``j // battles``
+    Job ``j`` is battle ``first + j % battles`` of individual ``who[j // battles]``
     (the reference engine's battle, restated on scalars and arrays); its row
     ``out[j]`` is ``int16 [5]`` (:data:`OUT_COLUMNS`). When ``counting``,
     ``icount int64 [M]`` gains one per executed code row.
@@ -182,7 +184,7 @@ def play_block(prog, sel, tab, rl, seed_mix, battles, first, jobs, k, blocks, va
     m = np.zeros(20, dtype=np.float64)
     visited = np.full(n, -1, dtype=np.int64)  # cells stood on, stamped with the job
     for job in range(k, jobs, blocks):
-        ind = job // battles
+        ind = who[job // battles]
         index = first + job % battles
         state = mix64(seed_mix + np.uint64(index))
         # placement: the bad soldier's cell (again while it has no hidden cell), its facing,
@@ -453,18 +455,18 @@ def play_block(prog, sel, tab, rl, seed_mix, battles, first, jobs, k, blocks, va
 
 
 @njit_parallel
-def play_jobs(prog, sel, tab, rl, seed_mix, individuals, first, battles, blocks, value_depth,
+def play_jobs(prog, sel, tab, rl, seed_mix, who, first, battles, blocks, value_depth,
               counting, icounts, out):  # fmt: skip
-    """Play battles ``first .. first + battles - 1`` of each of ``individuals`` individuals.
+    """Play battles ``first .. first + battles - 1`` of individuals ``who`` (``int64 [W]``).
 
-    Job ``j`` is battle ``first + j % battles`` of individual ``j // battles``; it
-    writes ``out[j]`` (``int16 [individuals * battles, 5]``, :data:`OUT_COLUMNS`).
+    Job ``j`` is battle ``first + j % battles`` of individual ``who[j // battles]``;
+    it writes ``out[j]`` (``int16 [W * battles, 5]``, :data:`OUT_COLUMNS`).
     The jobs are dealt round-robin to ``blocks`` blocks run in parallel, each
     with its own scratch arrays, so results do not depend on ``blocks``. When
     ``counting``, block ``k`` adds its per-row execution counts to
     ``icounts[k]`` (``int64 [blocks, M]``; otherwise any ``[blocks, 1]``).
     """
-    jobs = individuals * battles
+    jobs = len(who) * battles
     for k in prange(blocks):
-        play_block(prog, sel, tab, rl, seed_mix, battles, first, jobs, k, blocks, value_depth,
-                   counting, icounts[k], out)  # fmt: skip
+        play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, blocks,
+                   value_depth, counting, icounts[k], out)  # fmt: skip

@@ -33,6 +33,7 @@ import numpy as np
 from deap import gp
 
 from soldier_deap import codes, contexts
+from soldier_deap.engine import jit
 from soldier_deap.engine.jit import njit
 from soldier_deap.programs import sets
 
@@ -889,3 +890,137 @@ def _lower_batch(table, codes, tree_start, bound_start, registers, code, node_pc
         rows[t] = st[0]
         const_count[t] = st[1]
         depth[t] = total + 1
+
+
+# -- distinct behaviours: programs whose reachable code is the same play the same battles ----
+
+
+@njit
+def _behaviour_keys(code, consts, gene_entry, gene_start, sel_kind, address, canon, canon_start,
+                    hashes):  # fmt: skip
+    """Write each individual's reachable code, compacted, and a hash of it.
+
+    Individual ``i`` (one gene, ``SELECT_FIRST``) has its rows reachable from its
+    entry (following jumps, both ways of a branch, calls, stopping at action,
+    ``END`` and ``RET`` rows) renumbered in order, address operands renumbered
+    alike and ``CONST`` operands replaced by the constant's bits: rows
+    ``canon[canon_start[i]:canon_start[i + 1]]`` (``int64 [., 4]``). Two
+    individuals with equal such rows play every battle alike. ``hashes
+    int64 [I]`` mixes them; other individuals get ``canon_start[i + 1] ==
+    canon_start[i]`` and are never merged. ``address bool [ops, 4]`` marks the
+    operand columns that hold addresses.
+    """
+    rows = code.shape[0]
+    most = 1  # the longest gene's rows: scratch arrays indexed from its entry
+    for g in range(len(gene_entry)):
+        most = max(most, (gene_entry[g + 1] if g + 1 < len(gene_entry) else rows) - gene_entry[g])
+    mark = np.zeros(most, dtype=np.int64)
+    newidx = np.zeros(most, dtype=np.int64)
+    todo = np.zeros(2 * most + 2, dtype=np.int64)
+    fbits = np.zeros(1, dtype=np.float64)
+    ibits = fbits.view(np.int64)
+    pos = 0
+    for i in range(len(gene_start) - 1):
+        canon_start[i] = pos
+        g = gene_start[i]
+        if gene_start[i + 1] - g != 1 or sel_kind[i] != contexts.SELECT_FIRST:
+            hashes[i] = -1 - i
+            continue
+        begin = gene_entry[g]
+        end = gene_entry[g + 1] if g + 1 < len(gene_entry) else rows
+        stamp = i + 1
+        todo[0] = begin
+        top = 1
+        while top > 0:
+            top -= 1
+            pc = todo[top]
+            while mark[pc - begin] != stamp:
+                mark[pc - begin] = stamp
+                op = code[pc, 0]
+                if op == ACT or op == ACT_CELL or op == END or op == RET:
+                    break
+                if op == JMP:
+                    pc = code[pc, 1]
+                    continue
+                if op == JNC:
+                    todo[top] = code[pc, 3]
+                    top += 1
+                elif op == JNGTZ or op == JF or op == ANDJ or op == ORJ or op == CALL:
+                    todo[top] = code[pc, 1]
+                    top += 1
+                elif op == RAND:
+                    todo[top] = code[pc, 2]
+                    top += 1
+                    if code[pc, 1] == 3:
+                        todo[top] = code[pc, 3]
+                        top += 1
+                pc += 1
+        k = 0
+        for r in range(begin, end):
+            if mark[r - begin] == stamp:
+                newidx[r - begin] = k
+                k += 1
+        h = np.uint64(0xCBF29CE484222325) ^ np.uint64(k)
+        for r in range(begin, end):
+            if mark[r - begin] != stamp:
+                continue
+            op = code[r, 0]
+            canon[pos, 0] = op
+            for col in range(1, 4):
+                v = np.int64(code[r, col])
+                if address[op, col]:
+                    v = newidx[v - begin]
+                elif op == CONST and col == 1:
+                    fbits[0] = consts[v]
+                    v = ibits[0]
+                canon[pos, col] = v
+            for col in range(4):
+                v = canon[pos, col]
+                for half in (v & 0xFFFFFFFF, (v >> 32) & 0xFFFFFFFF):
+                    h = (h ^ np.uint64(half)) * np.uint64(0x100000001B3)
+                    h = h ^ (h >> np.uint64(29))
+            pos += 1
+        hashes[i] = np.int64(h >> np.uint64(1))
+    canon_start[len(gene_start) - 1] = pos
+
+
+def distinct(packed):
+    """Group the individuals of a :class:`Pack` that play every battle alike.
+
+    Returns ``(who, inverse)``: ``who int64 [R]``, the first individual of each
+    group, in order; ``inverse int64 [I]``, each individual's group. Programs
+    are alike when their reachable code is (see :func:`_behaviour_keys`): equal
+    trees, and trees that differ only where no run ever goes (an ADF body no
+    one calls, what follows an action). Equal hashes are confirmed row by row.
+    """
+    individuals = len(packed.gene_start) - 1
+    canon = np.empty((len(packed.code), 4), dtype=np.int64)
+    canon_start = np.zeros(individuals + 1, dtype=np.int64)
+    hashes = np.zeros(individuals, dtype=np.int64)
+    jit.kernel_call(_behaviour_keys, packed.code, packed.consts, packed.gene_entry,
+                    packed.gene_start, packed.sel_kind, ADDRESS_COLUMNS, canon, canon_start,
+                    hashes)  # fmt: skip
+    _, first, group = np.unique(hashes, return_index=True, return_inverse=True)
+    rep = first[group.ravel()]  # the first individual of the same hash
+    dup = np.flatnonzero(rep != np.arange(individuals))
+    if len(dup):  # confirm row by row; a collision of hashes is a group of its own
+        begin, mine = canon_start[dup], canon_start[dup + 1] - canon_start[dup]
+        theirs = canon_start[rep[dup] + 1] - canon_start[rep[dup]]
+        same = mine == theirs
+        rows = mine.copy()
+        rows[~same] = 0
+        at = np.cumsum(rows) - rows
+        i_rows = np.repeat(begin, rows) + np.arange(rows.sum()) - np.repeat(at, rows)
+        r_rows = i_rows - np.repeat(begin - canon_start[rep[dup]], rows)
+        differs = np.any(canon[i_rows] != canon[r_rows], axis=1).astype(np.int8)
+        if len(differs):
+            some = rows > 0
+            same[some] &= np.maximum.reduceat(differs, at[some]) == 0
+        seen = {}  # what a collision leaves: grouped exactly, by their rows
+        for i in dup[~same].tolist():
+            key = canon[canon_start[i] : canon_start[i + 1]].tobytes()
+            rep[i] = seen.setdefault(key, i)
+    who = np.flatnonzero(rep == np.arange(individuals))
+    slot = np.zeros(individuals, dtype=np.int64)
+    slot[who] = np.arange(len(who))
+    return who.astype(np.int64), slot[rep]

@@ -24,7 +24,7 @@ from deap import gp
 from soldier_deap import contexts, rng, scores
 from soldier_deap.arena.tables import TABLE_DTYPES
 from soldier_deap.engine import jit, kernels
-from soldier_deap.engine.lower import Pack, lower_many, pack
+from soldier_deap.engine.lower import Pack, distinct, lower_many, pack
 from soldier_deap.programs.parse import parse_program
 from soldier_deap.programs.sets import get_pset
 from soldier_deap.records import Outcomes
@@ -126,14 +126,23 @@ def run_pack(packed: Pack, arena, rules, seed, first, battles, *, hit_counts=Fal
     Returns ``(out, row_counts)``: ``out`` is ``int16 [individuals * battles, 5]``
     (:data:`kernels.OUT_COLUMNS`, individual-major); ``row_counts`` is
     ``int64 [M]`` executions per code row, or ``None`` without ``hit_counts``.
+    Without ``hit_counts``, individuals that play alike (:func:`lower.distinct`)
+    are played once and their rows copied: the same ``out``, fewer battles.
     """
     individuals = len(packed.gene_start) - 1
     if first + battles > np.iinfo(np.int64).max:
         raise ValueError(f"battle indices {first}..{first + battles - 1} do not fit int64")
-    jobs = individuals * battles
-    out = np.zeros((jobs, len(kernels.OUT_COLUMNS)), dtype=np.int16)
-    if jobs == 0:
+    if individuals * battles == 0:
+        out = np.zeros((individuals * battles, len(kernels.OUT_COLUMNS)), dtype=np.int16)
         return out, (np.zeros(len(packed.code), np.int64) if hit_counts else None)
+    if hit_counts:
+        who, inverse = np.arange(individuals, dtype=np.int64), None
+    else:
+        who, inverse = distinct(packed)
+        if len(who) == individuals:
+            inverse = None
+    jobs = len(who) * battles
+    out = np.zeros((jobs, len(kernels.OUT_COLUMNS)), dtype=np.int16)
     blocks = max(1, min(jobs, 8 * jit.thread_count()))
     width = len(packed.code) if hit_counts else 1
     icounts = np.zeros((blocks, width), dtype=np.int64)
@@ -144,7 +153,7 @@ def run_pack(packed: Pack, arena, rules, seed, first, battles, *, hit_counts=Fal
         kernel_tables(arena),
         kernel_rules(rules),
         _seed_mix(seed),
-        individuals,
+        who,
         first,
         battles,
         blocks,
@@ -153,6 +162,8 @@ def run_pack(packed: Pack, arena, rules, seed, first, battles, *, hit_counts=Fal
         icounts,
         out,
     )
+    if inverse is not None:
+        out = out.reshape(len(who), battles, -1)[inverse].reshape(individuals * battles, -1)
     return out, (icounts.sum(axis=0) if hit_counts else None)
 
 
