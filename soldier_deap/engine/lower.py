@@ -410,6 +410,25 @@ class Pack:
         return out
 
 
+@njit
+def _relocate(code, bases, lengths, const_bases, address, constant):
+    """Add each gene's base to its rows' address and constant operands, in place.
+
+    ``code int32 [M, 4]``; ``bases``, ``lengths``, ``const_bases`` ``int64 [G]``;
+    ``address``, ``constant`` ``bool [ops, 4]``.
+    """
+    row = 0
+    for g in range(len(bases)):
+        for _ in range(lengths[g]):
+            op = code[row, 0]
+            for col in range(1, 4):
+                if address[op, col]:
+                    code[row, col] += bases[g]
+                elif constant[op, col]:
+                    code[row, col] += const_bases[g]
+            row += 1
+
+
 def _dimensions(kind, space):
     if kind != contexts.SELECT_NEAREST:
         return 0
@@ -432,10 +451,30 @@ def pack(individuals, encoded_selectors):
     bases = np.concatenate([[0], np.cumsum(lengths)[:-1]]).astype(np.int64)
     const_lengths = np.array([len(g.consts) for g in genes], dtype=np.int64)
     const_bases = np.concatenate([[0], np.cumsum(const_lengths)[:-1]]).astype(np.int64)
-    code = np.concatenate([g.code for g in genes]).astype(np.int64)
-    ops = code[:, 0]
-    code += ADDRESS_COLUMNS[ops] * np.repeat(bases, lengths)[:, None]
-    code += CONST_COLUMNS[ops] * np.repeat(const_bases, lengths)[:, None]
+    code = np.concatenate([g.code for g in genes]).astype(np.int32, copy=False)
+    jit.kernel_call(_relocate, code, bases, lengths, const_bases, ADDRESS_COLUMNS, CONST_COLUMNS)
+    if len(encoded_selectors) != len(individuals):
+        raise ValueError(f"{len(encoded_selectors)} selectors for {len(individuals)} individuals")
+    if all(len(ind) == 1 for ind in individuals) and all(
+        sel[0] == contexts.SELECT_FIRST for sel in encoded_selectors
+    ):  # single programs (GP): no selector data at all
+        count, nothing = len(individuals), np.zeros(len(individuals), dtype=np.int64)
+        return Pack(
+            code=code,
+            consts=np.concatenate([g.consts for g in genes]).astype(np.float64),
+            gene_entry=bases,
+            gene_start=np.arange(count + 1, dtype=np.int64),
+            sel_kind=np.full(count, contexts.SELECT_FIRST, dtype=np.int64),
+            sel_space=nothing,
+            points=np.zeros(0, dtype=np.float64),
+            point_start=nothing,
+            scales=np.zeros(0, dtype=np.float64),
+            scale_start=nothing,
+            room_gene=np.zeros(0, dtype=np.int64),
+            room_start=nothing,
+            genes=tuple(genes),
+            value_depth=max(g.value_depth for g in genes),
+        )
     kinds, spaces, points, scales, rooms = [], [], [], [], []
     for ind, (kind, space, pts, scl, room) in zip(individuals, encoded_selectors, strict=True):
         count = len(ind)
@@ -465,7 +504,7 @@ def pack(individuals, encoded_selectors):
         return np.concatenate([[0], np.cumsum([len(p) for p in parts])[:-1]]).astype(np.int64)
 
     return Pack(
-        code=np.ascontiguousarray(code, dtype=np.int32),
+        code=code,
         consts=np.concatenate([g.consts for g in genes]).astype(np.float64),
         gene_entry=bases,
         gene_start=np.concatenate([[0], np.cumsum([len(i) for i in individuals])]).astype(np.int64),
@@ -594,7 +633,7 @@ def lower_many(trees, registers=8):
     np.cumsum(lengths, out=tree_start[1:])
     bound_start = np.zeros(len(trees) + 1, dtype=np.int64)
     np.cumsum(3 * lengths + 5, out=bound_start[1:])
-    code = np.zeros((int(bound_start[-1]), 4), dtype=np.int32)
+    code = np.empty((int(bound_start[-1]), 4), dtype=np.int32)  # rows past a tree's are unused
     node_pc = np.full(len(names), -1, dtype=np.int64)
     rows = np.zeros(len(trees), dtype=np.int64)
     const_count = np.zeros(len(trees), dtype=np.int64)

@@ -89,11 +89,11 @@ def _trees(behaviour, pset):
     return genes
 
 
-def _encode(selector, genes, arena):
+def _encode(selector, genes, arena, first):
     if selector is None:
         if len(genes) > 1:
             raise ValueError(f"a behaviour of {len(genes)} genes needs a selector")
-        return contexts.encode_first(arena)
+        return first
     return selector.encode(arena)
 
 
@@ -107,11 +107,12 @@ def prepare(behaviours, arena, rules=DEFAULT_RULES, *, pset=None, selectors=None
     if len(selectors) != len(behaviours):
         raise ValueError(f"{len(selectors)} selectors for {len(behaviours)} behaviours")
     trees, counts, encoded = [], [], []
+    first = contexts.encode_first(arena)  # one for every behaviour without a selector
     for behaviour, selector in zip(behaviours, selectors, strict=True):
         genes = _trees(behaviour, pset)
         trees.extend(genes)
         counts.append(len(genes))
-        encoded.append(_encode(selector, genes, arena))
+        encoded.append(_encode(selector, genes, arena, first))
     lowered = lower_many(trees, rules.registers)
     individuals, start = [], 0
     for count in counts:
