@@ -1,67 +1,244 @@
-"""Time the evaluation of one generation (population x battles) in this process setup.
+"""Seconds of a whole generation of a real run, by phase, in-process and under SCOOP.
 
-Run it plain, or under ``python -m scoop -n K``; it prints one JSON object:
-the seconds of each timed generation (after one untimed warm-up generation
-that loads numba's cache) and the workers used. ``benchmarks/scaling.py``
-runs it several ways and compares.
+A seeded stack-set run (population 2,000 x 120 battles by default) is evolved
+for ``--warm`` generations, so the programs are evolved rather than random,
+then ``--repeats`` more generations of ``eaSoldier`` are timed, phase by phase:
+
+- ``battles``: the kernel calls (``engine.play.run_pack``);
+- ``lowering``: trees to code (``engine.play.prepare``);
+- ``variation``: ``algorithms.vary`` (clones, crossover, mutation, repair, limits);
+- ``rest``: the rest of the generation (tallies, statistics, hall of fame, log).
+
+Every setup also reports ``evaluation`` (``evaluate_population``, which holds
+the battles and the lowering). Under SCOOP the battles run in the workers, so
+the root reports no ``battles``; its ``lowering`` is what the root itself
+lowered (the tasks carry packed code), and ``rest`` is what is neither
+evaluation nor variation.
+
+Three ways to run it:
+
+- ``python benchmarks/generation.py`` (the default): runs the measurement in
+  fresh processes side by side, in-process with 2 numba threads and under
+  ``python -m scoop -n 2``, alternating the setups ``--rounds`` times so that
+  a shared machine's load falls on all of them alike; with ``--baseline DIR``
+  (a checkout of older code, e.g. ``git archive``) it measures that code too.
+  Prints the best round of each setup, phase ratios and code ratios from
+  that one run, checks every setup evolved the same population, and writes
+  ``benchmarks/results/generation.json`` atomically.
+- ``python benchmarks/generation.py --child [--threads 2]``, or under
+  ``python -m scoop -n 2 benchmarks/generation.py --child``: one measurement,
+  printed as one JSON line.
+- ``--code DIR`` (with ``--child``): import ``soldier_deap`` from ``DIR``.
+
+Usage: ``python benchmarks/generation.py [--population 2000] [--warm 5]
+[--repeats 3] [--rounds 2] [--baseline DIR] [--now DIR]``.
 """
 
 import argparse
 import hashlib
 import json
 import os
+import platform
+import subprocess
 import sys
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-if ROOT not in sys.path:
-    sys.path.insert(0, ROOT)
-
-from soldier_deap.arena import get_arena  # noqa: E402
-from soldier_deap.evolution import parallel  # noqa: E402
-from soldier_deap.evolution.algorithms import new_state  # noqa: E402
-from soldier_deap.evolution.evaluate import evaluate_population  # noqa: E402
-from soldier_deap.evolution.toolbox import GPConfig, make_toolbox  # noqa: E402
+PHASES = ("battles", "lowering", "variation", "rest")
 
 
-def main():
-    parser = argparse.ArgumentParser()
+def _arguments(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--population", type=int, default=2000)
     parser.add_argument("--battles", type=int, default=120)
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--set", default="stack")
+    parser.add_argument("--warm", type=int, default=5, help="generations before timing")
+    parser.add_argument("--repeats", type=int, default=3, help="timed generations")
+    parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--threads", type=int, default=0, help="numba threads (0: default)")
-    args = parser.parse_args()
+    parser.add_argument("--child", action="store_true", help="one measurement, as JSON")
+    parser.add_argument("--code", default=ROOT, help="the checkout to import soldier_deap from")
+    parser.add_argument("--rounds", type=int, default=2, help="alternations of the setups")
+    parser.add_argument("--baseline", default=None, help="also measure this older checkout")
+    parser.add_argument("--now", default=ROOT, help="the checkout measured as 'now'")
+    parser.add_argument("--scoop-workers", type=int, default=2)
+    parser.add_argument(
+        "--out", default=os.path.join(ROOT, "benchmarks", "results", "generation.json")
+    )
+    return parser.parse_args(argv)
+
+
+class _Timer:
+    """Wraps a module function and adds the seconds spent in it to a total."""
+
+    def __init__(self, module, name):
+        self.module, self.name = module, name
+        self.function = getattr(module, name)
+        self.seconds = 0.0
+        setattr(module, name, self)
+
+    def __call__(self, *args, **kwargs):
+        started = time.perf_counter()
+        try:
+            return self.function(*args, **kwargs)
+        finally:
+            self.seconds += time.perf_counter() - started
+
+
+def child(args):
+    """Evolve ``args.warm`` generations, then time ``args.repeats``; return a dict."""
+    sys.path.insert(0, os.path.abspath(args.code))
     if args.threads:
         import numba
 
         numba.set_num_threads(args.threads)
-    toolbox = make_toolbox(GPConfig(set_name=args.set, battles=args.battles), get_arena(), seed=1)
-    state = new_state(toolbox, args.population, 1)
+
+    from soldier_deap.arena import get_arena
+    from soldier_deap.engine import play
+    from soldier_deap.evolution import algorithms, parallel
+    from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
+
+    toolbox = make_toolbox(GPConfig(set_name="stack", battles=args.battles), get_arena(), seed=1)
     map_, workers, close = parallel.make_map(1)
+    toolbox.register("map", map_)
     chunks = 1 if workers == 1 else 4 * workers
-    evaluate_population(state.population, toolbox.spec, 0, map_, chunks)  # warm-up
-    seconds = []
-    fitness = []
-    for generation in range(1, 1 + args.repeats):
+    state = algorithms.new_state(toolbox, args.population, args.seed)
+    warm_started = time.perf_counter()
+    algorithms.eaSoldier(state, toolbox, args.warm, chunks=chunks)
+    warm_seconds = time.perf_counter() - warm_started
+    timers = {
+        "battles": _Timer(play, "run_pack"),
+        "lowering": _Timer(play, "prepare"),
+        "variation": _Timer(algorithms, "vary"),
+        "evaluation": _Timer(algorithms, "evaluate_population"),
+    }
+    generations = []
+    for _ in range(args.repeats):
+        for timer in timers.values():
+            timer.seconds = 0.0
         started = time.perf_counter()
-        evaluate_population(state.population, toolbox.spec, generation, map_, chunks)
-        seconds.append(time.perf_counter() - started)
-        fitness.append([list(ind.fitness.values) for ind in state.population[:50]])
+        algorithms.eaSoldier(state, toolbox, state.generation + 1, chunks=chunks)
+        whole = time.perf_counter() - started
+        phases = {name: timer.seconds for name, timer in timers.items()}
+        phases["rest"] = whole - phases["evaluation"] - phases["variation"]
+        if workers == 1:  # the rest of the evaluation (tallies) is rest too
+            phases["rest"] += phases["evaluation"] - phases["battles"] - phases["lowering"]
+        else:  # the battles ran in the workers; "lowering" is what the root lowered
+            phases["battles"] = None
+        phases["whole"] = whole
+        generations.append(phases)
     close()
-    print(
+    digest = hashlib.sha256(
         json.dumps(
-            {
-                "workers": workers,
-                "scoop": parallel.scoop_running(),
-                "threads": args.threads,
-                "population": args.population,
-                "battles": args.battles,
-                "seconds": seconds,
-                "fitness_digest": hashlib.sha256(json.dumps(fitness).encode()).hexdigest()[:16],
-            }
-        )
-    )
+            [str(ind) for ind in state.population] + [str(h) for h in state.hall_of_fame]
+        ).encode()
+    ).hexdigest()[:16]
+    return {
+        "code": os.path.abspath(args.code),
+        "workers": workers,
+        "scoop": parallel.scoop_running(),
+        "threads": args.threads,
+        "population": args.population,
+        "battles": args.battles,
+        "warm_generations": args.warm,
+        "warm_seconds": warm_seconds,
+        "generations": generations,
+        "mean_size": sum(len(ind) for ind in state.population) / len(state.population),
+        "population_digest": digest,
+    }
+
+
+def _run_child(args, code, scoop):
+    prefix = ["-m", "scoop", "-n", str(args.scoop_workers)] if scoop else []
+    cmd = [sys.executable, *prefix, os.path.abspath(__file__), "--child", "--code", code]
+    cmd += ["--population", str(args.population), "--battles", str(args.battles)]
+    cmd += ["--warm", str(args.warm), "--repeats", str(args.repeats), "--seed", str(args.seed)]
+    if not scoop:
+        cmd += ["--threads", "2"]
+    env = dict(os.environ, PYTHONPATH=os.path.abspath(code))
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env, check=False)
+    lines = [x for x in done.stdout.splitlines() if x.startswith("{")]
+    if done.returncode != 0 or not lines:
+        raise SystemExit(f"{' '.join(cmd)} failed:\n{done.stdout}\n{done.stderr}")
+    return json.loads(lines[-1])
+
+
+def _best(measurements):
+    """The per-phase seconds of the fastest timed generation over all rounds."""
+    generations = [g for m in measurements for g in m["generations"]]
+    return min(generations, key=lambda g: g["whole"])
+
+
+def _line(name, phases):
+    cells = []
+    for phase in (*PHASES, "evaluation", "whole"):
+        value = phases.get(phase)
+        cells.append("     -" if value is None else f"{value:6.3f}")
+    return f"{name:28s} " + " ".join(cells)
+
+
+def compare(args):
+    """Run the setups side by side, print the table and ratios, write the JSON."""
+    codes = {"now": os.path.abspath(args.now)}
+    if args.baseline:
+        codes["baseline"] = os.path.abspath(args.baseline)
+    setups = {}
+    for label, code in codes.items():
+        setups[f"{label}_in_process_2_threads"] = (code, False)
+        setups[f"{label}_scoop_{args.scoop_workers}_workers"] = (code, True)
+    measured = {name: [] for name in setups}
+    for _ in range(args.rounds):
+        for name, (code, scoop) in setups.items():
+            measured[name].append(_run_child(args, code, scoop))
+    best = {name: _best(runs) for name, runs in measured.items()}
+    heads = " ".join(f"{p[:6]:>6s}" for p in (*PHASES, "eval", "whole"))
+    print(f"{'seconds per generation':28s} {heads}")
+    for name, phases in best.items():
+        print(_line(name, phases))
+    ratios = {}
+    for name, phases in best.items():
+        if phases["battles"] is not None:
+            ratios[f"{name}: non-battle share"] = 1.0 - phases["battles"] / phases["whole"]
+    for label in codes:
+        inproc = best[f"{label}_in_process_2_threads"]["whole"]
+        scoop = best[f"{label}_scoop_{args.scoop_workers}_workers"]["whole"]
+        ratios[f"{label}: scoop / in-process"] = scoop / inproc
+    if args.baseline:
+        for kind in ("in_process_2_threads", f"scoop_{args.scoop_workers}_workers"):
+            for phase in (*PHASES, "evaluation", "whole"):
+                old, new = best[f"baseline_{kind}"][phase], best[f"now_{kind}"][phase]
+                if old is not None and new:
+                    ratios[f"baseline / now, {kind}, {phase}"] = old / new
+    for name, value in ratios.items():
+        print(f"{name}: {value:.2f}")
+    digests = {m["population_digest"] for runs in measured.values() for m in runs}
+    print(f"same population and hall of fame in every setup: {len(digests) == 1}")
+    summary = {
+        "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
+        "command": " ".join(["python", "benchmarks/generation.py", *sys.argv[1:]]),
+        "population": args.population,
+        "battles": args.battles,
+        "warm_generations": args.warm,
+        "timed_generations_per_round": args.repeats,
+        "rounds": args.rounds,
+        "best_generation_seconds": best,
+        "ratios": ratios,
+        "same_population_everywhere": len(digests) == 1,
+        "measurements": measured,
+    }
+    os.makedirs(os.path.dirname(args.out), exist_ok=True)
+    tmp = args.out + ".tmp"
+    with open(tmp, "w") as handle:
+        json.dump(summary, handle, indent=2)
+    os.replace(tmp, args.out)
+
+
+def main(argv=None):
+    """Entry point: a measurement with ``--child``, else the side-by-side comparison."""
+    args = _arguments(argv)
+    if args.child:
+        print(json.dumps(child(args)), flush=True)
+    else:
+        compare(args)
 
 
 if __name__ == "__main__":

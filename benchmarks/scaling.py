@@ -1,6 +1,7 @@
 """Seconds per generation of evaluation at population 2,000 x 120 battles, by process setup.
 
-Runs ``benchmarks/generation.py`` in fresh processes, side by side in one run:
+Runs ``benchmarks/generation.py --child`` (no warm-up generations: the
+evaluation of random programs) in fresh processes, side by side in one run:
 without SCOOP on one numba thread and on all threads, and under
 ``python -m scoop -n 1`` and ``-n 2`` (each SCOOP process one thread). Prints
 the best of the repeats and the speed-up of 2 SCOOP workers over 1, checks
@@ -22,12 +23,15 @@ SCRIPT = os.path.join(ROOT, "benchmarks", "generation.py")
 
 
 def measure(prefix, extra, args):
-    cmd = [sys.executable, *prefix, SCRIPT, "--population", str(args.population)]
-    cmd += ["--repeats", str(args.repeats), *extra]
+    cmd = [sys.executable, *prefix, SCRIPT, "--child", "--warm", "0"]
+    cmd += ["--population", str(args.population), "--repeats", str(args.repeats), *extra]
     env = dict(os.environ, PYTHONPATH=ROOT)
     done = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
     line = [x for x in done.stdout.splitlines() if x.startswith("{")][-1]
-    return json.loads(line)
+    result = json.loads(line)
+    result["seconds"] = [g["evaluation"] for g in result["generations"]]
+    result["fitness_digest"] = result["population_digest"]
+    return result
 
 
 def main():
