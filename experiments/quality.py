@@ -45,7 +45,8 @@ def parse_args(argv=None):
                         default=None, help=f"a subset of: {' '.join(study.CONFIGS)}")  # fmt: skip
     parser.add_argument("--seeds", nargs="+", type=non_negative_int, default=[101, 102, 103],
                         help="one run per seed and configuration")  # fmt: skip
-    parser.add_argument("--population", type=positive_int, default=500)
+    parser.add_argument("--population", type=positive_int, default=None,
+                        help="per run (default: the configuration's preset)")  # fmt: skip
     parser.add_argument("--generations", type=positive_int, default=100, help="per run")
     parser.add_argument("--minutes", type=positive_minutes, default=None, help="per run")
     parser.add_argument("--battles", type=positive_int, default=None,
@@ -67,10 +68,13 @@ def parse_args(argv=None):
 def run_args(name, seed, args, checkpoint):
     """The parsed options of configuration ``name``'s run with ``seed``."""
     folder = study.run_folder(args.out, name, seed)
-    argv = [*study.CONFIGS[name][1], "--set", args.set_name, "--population",
-            str(args.population), "--generations", str(args.generations), "--seed", str(seed),
-            "--map", args.map, "--out", folder, "--test-battles", str(args.test_battles),
-            "--workers", str(args.workers), *(["--quiet"] if args.quiet else [])]  # fmt: skip
+    # the configuration's options come last, so a configuration may train on its own maps
+    argv = ["--set", args.set_name, *(["--population", str(args.population)]
+                                      if args.population else []),
+            "--generations", str(args.generations), "--seed", str(seed), "--map", args.map,
+            "--out", folder, "--test-battles", str(args.test_battles),
+            "--workers", str(args.workers), *(["--quiet"] if args.quiet else []),
+            *study.CONFIGS[name][1]]  # fmt: skip
     if args.battles:
         argv += ["--battles", str(args.battles)]
     if args.minutes:  # the whole run's budget: a resumed run counts what it has spent
@@ -136,7 +140,8 @@ def generalize(name, seed, args):
 
 def budget_text(args):
     """The budget of every run, in words."""
-    parts = [f"population {args.population}", f"{args.generations} generations"]
+    parts = [f"population {args.population or 'of the preset'}",
+             f"{args.generations} generations"]  # fmt: skip
     if args.minutes:
         parts.append(f"at most {args.minutes:g} minutes")
     return ", ".join(parts) + f", {args.set_name} set, map `{args.map}`"

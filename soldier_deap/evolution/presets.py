@@ -7,11 +7,14 @@ so an option given on the command line still wins over its preset.
 - ``paper``: the settings as the paper writes them and ``RULES.md`` pins them:
   tournaments of two on the staged fitness, 120 battles an evaluation, no
   islands, no retest; contextual specialization from random trees.
-- ``strong`` (the default): what issue 13's study found best (``docs/quality.md``).
+- ``strong`` (the default): what issue 13's study found best (``docs/quality.md``):
+  the ``staged-wins`` fitness, lexicase selection over the generation's battles,
+  a population of 1,000.
 """
 
 PRESETS = {
     "paper": {
+        "population": 2000,
         "fitness": "staged",
         "selection": "tournament",
         "tournament": 2,
@@ -21,8 +24,9 @@ PRESETS = {
         "specialize_start": "random",
     },
     "strong": {
+        "population": 1000,
         "fitness": "staged-wins",
-        "selection": "tournament",
+        "selection": "lexicase",
         "tournament": 2,
         "battles": 120,
         "islands": 1,

@@ -22,7 +22,7 @@ from soldier_deap.argtypes import (
     positive_int,
     positive_minutes,
 )
-from soldier_deap.atomic import dumps, write_json
+from soldier_deap.atomic import dumps, write_json, write_text
 from soldier_deap.evolution import folders, parallel, presets, selection
 from soldier_deap.evolution.algorithms import describe, eaSoldier, new_state
 from soldier_deap.evolution.cgp import CGPConfig, cgp_extra_step, make_cgp_toolbox, tied_toolbox
@@ -82,7 +82,9 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         metavar="B",
         help="play the 10 best of each generation on B more battles (from --preset)",
     )
-    parser.add_argument("--population", type=positive_int, default=2000)
+    parser.add_argument(
+        "--population", type=positive_int, default=None, help="(from --preset: paper 2000)"
+    )
     parser.add_argument("--generations", type=positive_int, default=1000)
     parser.add_argument(
         "--minutes", type=positive_minutes, default=None, help="stop after this long"
@@ -353,6 +355,8 @@ def run(args, out=sys.stdout):
         close()
     save_checkpoint(checkpoint, state, meta)
     if interrupted:
+        # a Ctrl-C inside on_generation can come between the logbook and its log line
+        write_text(log_path, "".join(dumps(e) + "\n" for e in logbook_entries(state.logbook)))
         print(f"interrupted: the run is saved in {checkpoint}; continue with --resume", file=out)
     result = finish(state, toolbox, arena, args, folder, out, interrupted)
     folders.release(lock)

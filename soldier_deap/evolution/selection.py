@@ -41,19 +41,27 @@ def selLexicase(individuals, k):  # noqa: N802 - DEAP's naming
     if not individuals:
         raise ValueError("selLexicase needs individuals to select from")
     cases = np.stack([np.asarray(ind.cases, dtype=np.int8) for ind in individuals])
-    n_cases = cases.shape[1]
-    everyone = np.arange(len(individuals))
+    # Filter distinct rows, not individuals: a population holds many copies of a
+    # program, and copies survive every battle together. The draws are those of
+    # the textbook algorithm (a survivor drawn among the individuals, in order).
+    rows, which = np.unique(cases, axis=0, return_inverse=True)
+    which = which.reshape(-1)
+    members = [np.flatnonzero(which == r) for r in range(len(rows))]
+    everyone = np.arange(len(rows))
     chosen = []
-    order = list(range(n_cases))
+    order = list(range(cases.shape[1]))
     for _ in range(k):
         random.shuffle(order)
         candidates = everyone
         for case in order:
-            column = cases[candidates, case]
-            candidates = candidates[column == column.max()]
             if len(candidates) == 1:
                 break
-        chosen.append(individuals[int(candidates[random.randrange(len(candidates))])])
+            column = rows[candidates, case]
+            candidates = candidates[column == column.max()]
+        pool = members[int(candidates[0])]
+        if len(candidates) > 1:  # distinct rows cannot tie on every battle
+            raise AssertionError("lexicase: distinct case rows tied on every battle")
+        chosen.append(individuals[int(pool[random.randrange(len(pool))])])
     return chosen
 
 

@@ -60,7 +60,37 @@ CONFIGS = {
         "the paper's fitness for the hall of fame, lexicase selection of parents",
         ["--preset", "paper", "--selection", "lexicase"],
     ),
+    "wins-lexicase-retest": (
+        "staged-wins fitness, lexicase selection, the 10 best retested on 1,000 battles",
+        [
+            "--preset",
+            "paper",
+            "--fitness",
+            "staged-wins",
+            "--selection",
+            "lexicase",
+            "--retest",
+            "1000",
+        ],
+    ),
+    "wins-lexicase-islands": (
+        "staged-wins fitness, lexicase selection within 4 islands",
+        [
+            "--preset",
+            "paper",
+            "--fitness",
+            "staged-wins",
+            "--selection",
+            "lexicase",
+            "--islands",
+            "4",
+        ],
+    ),
     "strong": ("the `strong` preset (the default)", ["--preset", "strong"]),
+    "strong-3maps": (
+        "the `strong` preset trained on `paper`, `bunker` and `corridors` (tested on `paper`)",
+        ["--preset", "strong", "--map", "paper,bunker,corridors"],
+    ),
 }
 """Configuration name -> ``(description, run options)``."""
 

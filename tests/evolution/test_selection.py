@@ -58,6 +58,18 @@ def test_lexicase_agrees_with_the_textbook_algorithm():
     assert len({p.name for p in ours}) > 5  # it keeps many specialists
 
 
+def test_lexicase_on_copies_agrees_with_the_textbook_algorithm():
+    # populations hold many copies of one program: they survive every battle together
+    rng = np.random.default_rng(5)
+    rows = rng.integers(0, 3, size=(6, 12))
+    people = [Case(i, rows[i % 6]) for i in range(30)]
+    people += [Case(30 + i, np.zeros(12)) for i in range(5)]
+    random.seed(4)
+    ours = selLexicase(people, 300)
+    expected = naive_lexicase(people, 300, random.Random(4))
+    assert [p.name for p in ours] == [p.name for p in expected]
+
+
 def test_lexicase_always_picks_an_individual_best_on_every_battle():
     people = [Case(0, [1, 2, 0, 3]), Case(1, [4, 4, 1, 3]), Case(2, [0, 4, 1, 1])]
     random.seed(0)
