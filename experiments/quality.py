@@ -152,7 +152,8 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     args = parse_args(argv)
     prefix = ["python", "-m", "scoop"] if parallel.scoop_running() else ["python"]
-    command = shlex.join([*prefix, "experiments/quality.py", *argv])
+    shown = [a for a in argv if a != "--report-only"]  # the report says how to make the runs
+    command = shlex.join([*prefix, "experiments/quality.py", *shown])
     status = 0
     if not args.report_only:
         try:
