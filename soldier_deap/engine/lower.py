@@ -21,6 +21,11 @@ first row of its code: :attr:`Lowered.node_pc` maps each tree node to that row
 :func:`pack` joins many lowered programs (and multi-gene individuals with their
 encoded selectors, :mod:`soldier_deap.contexts`) into concatenated arrays with
 offsets and absolute addresses, so one kernel call plays them all.
+
+:func:`lower` is the readable statement; :func:`lower_many` gives the same code
+for a whole population at once (names to integers by table, then a numba loop).
+:func:`distinct` groups the individuals of a pack whose reachable code is the
+same, so that the engine plays each behaviour once.
 """
 
 from __future__ import annotations
