@@ -83,31 +83,65 @@ def cxSubtree(tree1, tree2, pset):  # noqa: N802 - DEAP's naming
     """
     if len(tree1) < 2 or len(tree2) < 2:
         return tree1, tree2
-    types1, types2 = _positions_by_type(tree1), _positions_by_type(tree2)
+    (types1, depths1), (types2, depths2) = _walk(tree1), _walk(tree2)
     common = sorted(set(types1) & set(types2), key=lambda t: t.__name__)
     if common:
         type_ = random.choice(common)
         span1 = tree1.searchSubtree(random.choice(types1[type_]))
         span2 = tree2.searchSubtree(random.choice(types2[type_]))
         tree1[span1], tree2[span2] = tree2[span2], tree1[span1]
+        heights = (
+            _swapped_height(depths1, span1, depths2, span2),
+            _swapped_height(depths2, span2, depths1, span1),
+        )
+    else:
+        heights = (max(depths1), max(depths2))
     sets.repair(tree1, pset)
     sets.repair(tree2, pset)
+    for tree, tree_height in zip((tree1, tree2), heights, strict=True):
+        _KNOWN_HEIGHTS[id(tree)] = (len(tree), tree_height)  # repair keeps the shape
     return tree1, tree2
 
 
-def _positions_by_type(tree):
+_KNOWN_HEIGHTS = {}
+"""``id(tree) -> (len, height)`` of the trees the variation running in :func:`limit` made."""
+
+
+def _walk(tree):
+    """``(positions by type without the root, depth of each node)`` of a tree, in one pass."""
     positions = {}
+    depths = []
+    stack = [0]
+    pop, extend, note = stack.pop, stack.extend, depths.append
     for index, node in enumerate(tree):
+        depth = pop()
+        note(depth)
         ret = node.ret
         if ret in positions:
             positions[ret].append(index)
         else:
             positions[ret] = [index]
+        arity = node.arity
+        if arity:
+            extend([depth + 1] * arity)
     root = positions[tree[0].ret]  # never the RETURN root
     del root[0]
     if not root:
         del positions[tree[0].ret]
-    return positions
+    return positions, depths
+
+
+def _swapped_height(depths, span, other_depths, other_span):
+    """Height of a tree (node depths ``depths``) once ``span`` holds the other's ``other_span``."""
+    outside = max(depths[: span.start])  # the root is outside
+    if span.stop < len(depths):
+        outside = max(outside, max(depths[span.stop :]))
+    inserted = max(other_depths[other_span]) - other_depths[other_span.start]
+    return max(outside, depths[span.start] + inserted)
+
+
+def _positions_by_type(tree):
+    return _walk(tree)[0]
 
 
 def mutSubtree(tree, expr, pset):  # noqa: N802
@@ -154,7 +188,8 @@ def limit(rules):
     ``random``: a child over the size limit becomes a random copy of a parent as
     it was before the variation, then a child over the height limit does; but
     the parents are copied once (with :func:`clone`) instead of deep-copied
-    twice, and each child's height is computed once, only when needed.
+    twice, and each child's height is computed once, only when needed: a
+    crossover child's comes from the depths :func:`cxSubtree` walked anyway.
     """
     max_nodes, max_height = rules.max_nodes, rules.max_height
 
@@ -162,7 +197,12 @@ def limit(rules):
         @functools.wraps(function)
         def wrapper(*args, **kwargs):
             kept = [clone(ind) for ind in args]  # as the size check's copies
-            children = list(function(*args, **kwargs))
+            _KNOWN_HEIGHTS.clear()
+            try:
+                children = list(function(*args, **kwargs))
+                known = dict(_KNOWN_HEIGHTS)
+            finally:
+                _KNOWN_HEIGHTS.clear()
             replaced = False
             for i, child in enumerate(children):
                 if len(child) > max_nodes:
@@ -170,7 +210,12 @@ def limit(rules):
                     replaced = True
             kept_height = [clone(ind) for ind in kept] if replaced else kept
             for i, child in enumerate(children):
-                if len(child) - 1 > max_height and height(child) > max_height:
+                if len(child) - 1 <= max_height:
+                    continue  # no taller than its length allows
+                size, tall = known.get(id(child), (None, None))
+                if size != len(child):  # not one the variation measured
+                    tall = height(child)
+                if tall > max_height:
                     children[i] = random.choice(kept_height)
             return children
 

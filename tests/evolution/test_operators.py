@@ -156,3 +156,19 @@ def test_positions_by_type_never_offers_the_root():
     positions = operators._positions_by_type(tree)
     assert sets.Program not in positions
     assert sorted(i for v in positions.values() for i in v) == list(range(1, len(tree)))
+
+
+@pytest.mark.parametrize("set_name", sorted(sets.PRIMITIVE_SETS))
+def test_crossover_knows_its_childrens_heights(set_name):
+    toolbox = make_toolbox(GPConfig(set_name=set_name, init_max=6), get_arena("paper"))
+    random.seed(8)
+    population = toolbox.population(n=30)
+    for step in range(200):
+        a, b = random.sample(population, 2)
+        a, b = operators.clone(a), operators.clone(b)
+        operators._KNOWN_HEIGHTS.clear()
+        children = operators.cxSubtree(a, b, toolbox.pset)
+        for child in children:
+            assert operators._KNOWN_HEIGHTS[id(child)] == (len(child), child.height), step
+        population[step % 30] = children[0]
+    operators._KNOWN_HEIGHTS.clear()
