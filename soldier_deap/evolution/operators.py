@@ -96,13 +96,43 @@ def cxSubtree(tree1, tree2, pset):  # noqa: N802 - DEAP's naming
         )
     else:
         heights = (max(depths1), max(depths2))
-    sets.repair(tree1, pset)
-    sets.repair(tree2, pset)
+    repair(tree1, pset)
+    repair(tree2, pset)
     for tree, tree_height in zip((tree1, tree2), heights, strict=True):
         _KNOWN_HEIGHTS[id(tree)] = (len(tree), tree_height)  # repair keeps the shape
     return tree1, tree2
 
 
+def repair(tree, pset):
+    """:func:`soldier_deap.programs.sets.repair` in one pass over the nodes; returns ``tree``.
+
+    The same replacements (a :class:`~soldier_deap.programs.sets.ParameterChoice`
+    by its parameter's terminal, an ADF call in an ADF body by the constant 0.0)
+    and the same errors; a tree without five complete children is left to
+    ``sets.repair``.
+    """
+    if not tree or tree[0].name != "RETURN":
+        return sets.repair(tree, pset)  # raises
+    primitive, terminal, choice, adfs = gp.Primitive, gp.Terminal, sets.ParameterChoice, _ADFS
+    child, need = 0, 0  # which child of the root the node is in (1: main tree); nodes it lacks
+    for i in range(1, len(tree)):
+        node = tree[i]
+        if need == 0:
+            child += 1
+            need = 1
+        cls = node.__class__
+        arity = node.arity if cls is primitive or not isinstance(node, terminal) else 0
+        need += arity - 1
+        if cls is not primitive and cls is not terminal and isinstance(node, choice):
+            tree[i] = sets.parameter(pset, node.ret, node.value)
+        elif 2 <= child <= 5 and node.name in adfs:
+            tree[i] = sets.constant(pset, 0.0)
+    if child < 5 or need != 0:
+        return sets.repair(tree, pset)
+    return tree
+
+
+_ADFS = frozenset(sets.ADF_NAMES)
 _KNOWN_HEIGHTS = {}
 """``id(tree) -> (len, height)`` of the trees the variation running in :func:`limit` made."""
 
@@ -153,7 +183,7 @@ def mutSubtree(tree, expr, pset):  # noqa: N802
     index = random.randrange(1, len(tree))
     span = tree.searchSubtree(index)
     tree[span] = expr(pset=pset, type_=tree[index].ret)
-    sets.repair(tree, pset)
+    repair(tree, pset)
     return (tree,)
 
 

@@ -172,3 +172,20 @@ def test_crossover_knows_its_childrens_heights(set_name):
             assert operators._KNOWN_HEIGHTS[id(child)] == (len(child), child.height), step
         population[step % 30] = children[0]
     operators._KNOWN_HEIGHTS.clear()
+
+
+@pytest.mark.parametrize("set_name", sorted(sets.PRIMITIVE_SETS))
+def test_one_pass_repair_equals_sets_repair(set_name):
+    pset = sets.get_pset(set_name)
+    random.seed(12)
+    for k in range(300):
+        raw = gp.PrimitiveTree(gp.genHalfAndHalf(pset, 1 + k % 3, 2 + k % 6))
+        slow = sets.repair(gp.PrimitiveTree(raw), pset)
+        fast = operators.repair(gp.PrimitiveTree(raw), pset)
+        assert [type(n) for n in fast] == [type(n) for n in slow]
+        assert [getattr(n, "value", n.name) for n in fast] == [
+            getattr(n, "value", n.name) for n in slow
+        ]
+        assert str(fast) == str(slow)
+    with pytest.raises(ValueError, match="root"):
+        operators.repair(gp.PrimitiveTree(raw[1:2]), pset)
