@@ -22,8 +22,9 @@ Three ways to run it:
   ``python -m scoop -n 2``, alternating the setups ``--rounds`` times so that
   a shared machine's load falls on all of them alike; with ``--baseline DIR``
   (a checkout of older code, e.g. ``git archive``) it measures that code too.
-  Prints the best round of each setup, phase ratios and code ratios from
-  that one run, checks every setup evolved the same population, and writes
+  Prints, per setup, the mean over the timed generations of each one's
+  fastest round, phase ratios and code ratios from that one run, checks
+  that every setup evolved the same population, and writes
   ``benchmarks/results/generation.json`` atomically.
 - ``python benchmarks/generation.py --child [--threads 2]``, or under
   ``python -m scoop -n 2 benchmarks/generation.py --child``: one measurement,
@@ -163,9 +164,21 @@ def _run_child(args, code, scoop):
 
 
 def _best(measurements):
-    """The per-phase seconds of the fastest timed generation over all rounds."""
-    generations = [g for m in measurements for g in m["generations"]]
-    return min(generations, key=lambda g: g["whole"])
+    """Per-phase seconds of a timed generation: for each one, its fastest round; then the mean.
+
+    Every round evolves the same generations (the same seed), so round ``r``'s
+    generation ``k`` is the same work as any other round's; the fastest of them
+    is the one the shared machine disturbed least.
+    """
+    fastest = [
+        min((m["generations"][k] for m in measurements), key=lambda g: g["whole"])
+        for k in range(len(measurements[0]["generations"]))
+    ]
+    mean = {}
+    for phase in fastest[0]:
+        values = [g[phase] for g in fastest]
+        mean[phase] = None if None in values else sum(values) / len(values)
+    return mean
 
 
 def _line(name, phases):
