@@ -7,10 +7,12 @@ detects a damaged file, and a ``format`` field a foreign one; either is
 refused with a :class:`CheckpointError` that names the file.
 """
 
+import contextlib
 import copy
 import hashlib
 import json
 import os
+import signal
 import threading
 
 from deap import gp, tools
@@ -126,6 +128,21 @@ def state_to_json(state, meta):
     return snapshot_to_json(snapshot(state, meta))
 
 
+@contextlib.contextmanager
+def _signals_held():
+    """Hold Ctrl-C and SIGTERM back (delivered at the end) where the OS allows it."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    try:
+        before = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    except (AttributeError, ValueError, OSError):  # not POSIX
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, before)
+
+
 class _Writer:
     """One background thread writing checkpoints, one at a time, in the order asked."""
 
@@ -154,8 +171,10 @@ class _Writer:
                 self.error = error
 
         # not a daemon: the interpreter waits for a write in progress before it exits
-        self.thread = threading.Thread(target=write, name="checkpoint-writer")
-        self.thread.start()
+        thread = threading.Thread(target=write, name="checkpoint-writer")
+        with _signals_held():  # a Ctrl-C between start and record would lose the thread
+            thread.start()
+            self.thread = thread
 
 
 _WRITER = _Writer()

@@ -7,9 +7,11 @@ SCOOP, and the built-in ``map`` otherwise. Evaluation results do not depend on
 which: every battle's randomness is fixed by its seed and index.
 """
 
+import contextlib
 import multiprocessing
 import os
 import signal
+import sys
 import time
 
 STALL_SECONDS = 600.0
@@ -42,7 +44,10 @@ def scoop_workers():
 
 def _init_worker():
     # Each worker is one core's worth: the engine's own threads would oversubscribe.
-    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+    # The variable only before numba is imported: once numba has launched its threads,
+    # a compilation that re-reads a changed NUMBA_NUM_THREADS raises RuntimeError.
+    if "numba" not in sys.modules:
+        os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     try:
         import numba
 
@@ -60,7 +65,8 @@ def make_map(workers=1):
         raise ValueError(f"workers must be >= 1, got {workers}")
     if scoop_running():
         _interrupt_once()
-        return scoop_map, scoop_workers(), lambda: None
+        _DEFER.append(True)
+        return scoop_map, scoop_workers(), _DEFER.clear
     if workers == 1:
         return map, 1, lambda: None
     context = multiprocessing.get_context("spawn")
@@ -76,17 +82,28 @@ def make_map(workers=1):
 def worker_init():
     """Make a SCOOP worker use one engine thread (called at the start of each task).
 
-    A worker (not the root) also ignores Ctrl-C: the root saves the run, and
-    SCOOP's launcher ends the workers (without a traceback from each).
+    On Ctrl-C a worker (not the root) ends at once, quietly: the root saves the run.
     """
-    _init_worker()
     import scoop
 
-    if scoop_running() and not getattr(scoop, "IS_ORIGIN", True):
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if getattr(scoop, "IS_ORIGIN", False):
+        # The root's own share (scoop_map): its engine threads are already running,
+        # and numba refuses a NUMBA_NUM_THREADS changed after that; scoop_map sets
+        # one thread for the share itself.
+        return
+    _init_worker()
+    if scoop_running():
+        # Ctrl-C: the root saves the run; a worker just ends, without a traceback each
+        # (ignoring it instead could leave an orphan when SCOOP's cleanup races itself).
+        signal.signal(signal.SIGINT, _quit)
 
 
-_INTERRUPTED = []
+def _quit(signum, frame):
+    os._exit(128 + signum)
+
+
+_INTERRUPTED = []  # the signal that interrupted the run, once one came
+_DEFER = []  # not empty while generations run under SCOOP: raise at scoop_map's safe points
 
 
 def _interrupt_once():
@@ -94,18 +111,44 @@ def _interrupt_once():
 
     A Ctrl-C reaches every SCOOP process, and SCOOP's ``scoop.launch`` then
     sends the root a SIGTERM: without this, that SIGTERM would kill the root
-    while it saves the run. The root's own code (this map's polling loop
-    included) is what runs when the signal comes, so the run's ``except
-    KeyboardInterrupt`` sees it, as without SCOOP.
+    while it saves the run. While generations run (between :func:`make_map`
+    and its closer) the ``KeyboardInterrupt`` is raised at the next safe point
+    of :func:`scoop_map` (the start of its polls, within 0.2 s while it
+    waits): raised inside numpy (a lexicase selection's ``np.unique``), it can
+    come out as a ``TypeError``. The run's ``except KeyboardInterrupt`` then
+    saves it, as without SCOOP.
     """
 
     def handler(signum, frame):
         if not _INTERRUPTED:
             _INTERRUPTED.append(signum)
-            raise KeyboardInterrupt
+            if not _DEFER:
+                raise KeyboardInterrupt
 
     signal.signal(signal.SIGINT, handler)
     signal.signal(signal.SIGTERM, handler)
+
+
+def _interrupt_point():
+    if _INTERRUPTED and _DEFER:
+        _DEFER.clear()
+        raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _one_engine_thread():
+    try:
+        import numba
+
+        threads = numba.get_num_threads()
+        numba.set_num_threads(1)
+    except (ImportError, ValueError):
+        yield
+        return
+    try:
+        yield
+    finally:
+        numba.set_num_threads(threads)
 
 
 def _stall_seconds():
@@ -135,16 +178,19 @@ def scoop_map(func, items):
     from scoop import _control as control
     from scoop import futures
 
+    _interrupt_point()
     items = list(items)
     local = len(items) // max(1, scoop_workers())
     remote = [futures.submit(func, item) for item in items[local:]]
     queue = control.execQueue
     queue.flush()  # to the broker now, not when this process would next wait
     started = time.monotonic()
-    mine = [func(item) for item in items[:local]]
+    with _one_engine_thread():  # a worker's core is busy with its own share
+        mine = [func(item) for item in items[:local]]
     limit = max(_stall_seconds(), 20 * (time.monotonic() - started))
     pending, last = set(remote), time.monotonic()
     while pending:
+        _interrupt_point()
         queue.socket._poll(200)  # milliseconds: blocks, unlike futures.wait's busy loop
         queue.updateQueue()
         done = {f for f in pending if f._ended()}
@@ -197,7 +243,8 @@ def exit_status(status):
     local workers and that ``scoop.launch`` process (SIGTERM), which makes
     the launcher exit non-zero (its own status, 241, not ``status``), then
     ends this process with ``status``. Linux only (``/proc``); elsewhere SCOOP
-    exits 0 after the one-line message.
+    exits 0 after the one-line message. After a Ctrl-C (130) SCOOP's launcher
+    has already ended the workers and exits 0: this process just ends.
     """
     import signal
     import sys
@@ -213,6 +260,10 @@ def exit_status(status):
         with open(f"/proc/{parent}/cmdline", "rb") as handle:
             is_launch = b"scoop.launch" in handle.read()
     except OSError:
+        is_launch = False
+    if _INTERRUPTED or status == 130:
+        # A Ctrl-C reached SCOOP's launcher too: it has ended the workers and exits 0
+        # whatever we do; killing its launch process now would cut that cleanup short.
         is_launch = False
     if is_launch:
         for pid in _scoop_siblings(parent):

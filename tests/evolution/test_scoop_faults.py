@@ -69,6 +69,17 @@ def _scoop_workers(session):
     return found
 
 
+def _no_scoop_process_left(session):
+    for _ in range(100):  # the root may outlive SCOOP's launcher by a moment
+        if not _scoop_workers(session):
+            return
+        time.sleep(0.1)
+    left = _scoop_workers(session)
+    for pid, _ in left:
+        os.kill(pid, signal.SIGKILL)
+    assert not left, "SCOOP processes left running"
+
+
 def test_a_killed_scoop_worker_ends_the_run_in_bounded_time_and_it_resumes_exactly(tmp_path):
     generations = ["--generations", "8"]
     straight = script(*RUN, *generations, "--out", "straight", cwd=tmp_path)
@@ -86,6 +97,7 @@ def test_a_killed_scoop_worker_ends_the_run_in_bounded_time_and_it_resumes_exact
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
     assert time.monotonic() - killed < 60
+    _no_scoop_process_left(proc.pid)
     assert "Traceback" not in out
     if status != 0:  # stopped: one line, and the checkpoint is whole and resumes
         assert "a worker lost?); the run's last checkpoint is kept" in out
@@ -111,10 +123,7 @@ def test_ctrl_c_under_scoop_saves_the_run_as_without_scoop(tmp_path):
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
-    for _ in range(100):  # the root may outlive SCOOP's launcher by a moment
-        if not _scoop_workers(proc.pid):
-            break
-        time.sleep(0.1)
+    _no_scoop_process_left(proc.pid)
     assert "interrupted: the run is saved in c/checkpoint.json" in out
     assert "Traceback" not in out
     saved = read_checkpoint(checkpoint)
