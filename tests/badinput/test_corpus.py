@@ -41,6 +41,8 @@ def corpus(tmp_path, monkeypatch):
     with open("damaged.json", "w") as handle:
         handle.write('{"format": "soldier-deap-checkpoint", "version": 1')
     shutil.copy(PAPER, "paper.txt")
+    with open("latin1.txt", "wb") as handle:
+        handle.write("été\n".encode("latin-1"))
     return tmp_path
 
 
@@ -171,6 +173,27 @@ CASES = {
     "plot to a folder": (
         ["plot", "taken", "--out", "adir/x.png/"],
         "soldier-deap: error: --out must name a .png file, got 'adir/x.png/'",
+    ),
+    "maps: a folder": (
+        ["maps", "adir/"],
+        "soldier-deap: error: adir/: is a folder, not a map file",
+    ),
+    "map is a symlink loop": (
+        ["test", "scout", "--map", "./loop"],
+        "soldier-deap: error: ./loop: cannot read the map file: Too many levels of symbolic links",
+    ),
+    "map file not UTF-8": (
+        ["test", "scout", "--map", "latin1.txt"],
+        "soldier-deap: error: latin1.txt: not UTF-8 text (invalid continuation byte at byte 0)",
+    ),
+    "behaviour file not UTF-8": (
+        ["show", "latin1.txt"],
+        "soldier-deap: error: latin1.txt: not a UTF-8 text file ('utf-8' codec can't decode"
+        " byte 0xe9 in position 0: invalid continuation byte)",
+    ),
+    "resume /dev/urandom (no hang)": (
+        ["evolve", *TINY, "--resume", "/dev/urandom"],
+        "soldier-deap: error: /dev/urandom: not a regular file (a device, FIFO or socket)",
     ),
     "unknown option": (
         ["test", "scout", "--bogus"],
