@@ -131,3 +131,12 @@ def test_ctrl_c_under_scoop_saves_the_run_as_without_scoop(tmp_path):
     assert (tmp_path / "c" / "best.txt").exists()
     log = (tmp_path / "c" / "log.jsonl").read_text().splitlines()
     assert [json.loads(line)["gen"] for line in log] == list(range(saved["generation"]))
+
+
+def test_base_gp_reports_errors_as_the_other_scripts(tmp_path):
+    command = [sys.executable, os.path.join(ROOT, "experiments", "base_gp.py"), "--population"]
+    env = dict(os.environ, PYTHONPATH=ROOT)
+    done = subprocess.run([*command, "1"], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert done.returncode == 2
+    assert done.stderr == "base_gp.py: error: --population must be in 2..1000000, got 1\n"
+    assert os.listdir(tmp_path) == []
