@@ -56,6 +56,13 @@ def _init_worker():
         pass
 
 
+def _init_pool_worker():
+    _init_worker()
+    # Ctrl-C reaches the pool's processes too: the run saves itself and ends the pool
+    # (its closer), so a worker's KeyboardInterrupt would only print a traceback.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def make_map(workers=1):
     """Return ``(map function, number of workers, closer)`` for evaluation.
 
@@ -70,7 +77,7 @@ def make_map(workers=1):
     if workers == 1:
         return map, 1, lambda: None
     context = multiprocessing.get_context("spawn")
-    pool = context.Pool(workers, initializer=_init_worker)
+    pool = context.Pool(workers, initializer=_init_pool_worker)
 
     def close():
         pool.terminate()

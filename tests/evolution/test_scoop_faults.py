@@ -140,3 +140,20 @@ def test_base_gp_reports_errors_as_the_other_scripts(tmp_path):
     assert done.returncode == 2
     assert done.stderr == "base_gp.py: error: --population must be in 2..1000000, got 1\n"
     assert os.listdir(tmp_path) == []
+
+
+def test_ctrl_c_with_a_process_pool_saves_quietly_with_status_130(tmp_path):
+    proc = script(*RUN, "--generations", "100000", "--workers", "2", "--out", "p", cwd=tmp_path,
+                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                  start_new_session=True)  # fmt: skip
+    checkpoint = tmp_path / "p" / "checkpoint.json"
+    try:
+        _wait_for(checkpoint, 2, proc)
+        os.killpg(proc.pid, signal.SIGINT)
+        status, out, _ = finished(proc, timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert status == 130
+    assert out == "interrupted: the run is saved in p/checkpoint.json; continue with --resume\n"
+    assert read_checkpoint(checkpoint)["generation"] >= 2
