@@ -76,6 +76,28 @@ def _holder(handle):
     return text or "unknown"
 
 
+def _in_use(folder, path, holder):
+    return FolderError(
+        f"{folder}: in use by another run ({holder}, lock file {path}); wait for it"
+        " to end, or give another --out"
+    )
+
+
+def _check_not_in_use(folder):
+    """Refuse a folder whose lock a live process holds, without writing anything."""
+    path = os.path.join(folder, LOCK_NAME)
+    if fcntl is None or os.path.realpath(folder) in _HELD or not os.path.isfile(path):
+        return
+    try:
+        with open(path, encoding="utf-8") as handle:
+            try:
+                fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise _in_use(folder, path, _holder(handle)) from None
+    except OSError:
+        return  # cannot even read it: the lock taken next says what is wrong
+
+
 def _lock(folder):
     real = os.path.realpath(folder)
     if real in _HELD:  # this process already holds it (an earlier run of a script)
@@ -91,10 +113,7 @@ def _lock(folder):
         except BlockingIOError:
             holder = _holder(handle)
             handle.close()
-            raise FolderError(
-                f"{folder}: in use by another run ({holder}, lock file {path}); wait for it"
-                " to end, or give another --out"
-            ) from None
+            raise _in_use(folder, path, holder) from None
         except OSError:
             pass  # a file system without flock: run unlocked rather than not at all
     try:
@@ -121,8 +140,9 @@ def claim(folder, resuming=False, overwrite=False):
     """
     if os.path.exists(folder) and not os.path.isdir(folder):
         raise FolderError(f"--out {folder}: a file, not a folder")
-    if os.path.isdir(folder):
-        _check_files(folder, resuming, overwrite)  # before the lock: a refusal writes nothing
+    if os.path.isdir(folder):  # before the lock: a refusal writes nothing
+        _check_not_in_use(folder)
+        _check_files(folder, resuming, overwrite)
     try:
         os.makedirs(folder, exist_ok=True)
     except OSError as error:

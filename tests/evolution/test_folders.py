@@ -112,14 +112,18 @@ def test_the_lock_names_the_other_process_and_dies_with_it(tmp_path):
     )  # fmt: skip
     try:
         assert holder.stdout.readline() == "held\n"
-        with pytest.raises(
-            folders.FolderError, match=f"in use by another run .process {holder.pid} "
-        ):
-            folders.claim(str(tmp_path / "f"))
+        (tmp_path / "f" / "best.txt").write_text("the running run's\n")
+        lock = (tmp_path / "f" / "run.lock").read_text()
+        for resuming in (False, True):  # named, not "holds another run's files"
+            with pytest.raises(
+                folders.FolderError, match=f"in use by another run .process {holder.pid} "
+            ):
+                folders.claim(str(tmp_path / "f"), resuming)
+        assert (tmp_path / "f" / "run.lock").read_text() == lock
     finally:
         holder.kill()  # like kill -9: the kernel releases the flock
         holder.wait()
-    token = folders.claim(str(tmp_path / "f"))
+    token = folders.claim(str(tmp_path / "f"), resuming=True)  # free again
     folders.release(token)
 
 
