@@ -16,7 +16,10 @@ Tuples the kernels take (built by :mod:`.play` and :mod:`.lower`):
 - ``sel = (kind int64 [I], space int64 [I], points float64 [P], point_start int64 [I],
   scales float64 [S], scale_start int64 [I], room_gene int64 [R], room_start int64 [I])``
 - ``tab = (cell_xy, sees, toward, wall_dist, ray_cell, step_to, next_step, safe_cell,
-  hidden_start, hidden_cells)``: the arena's tables (see :class:`~soldier_deap.arena.Arena`)
+  hidden_start, hidden_cells, looks)``: the arena's tables (see
+  :class:`~soldier_deap.arena.Arena`) and ``looks bool [n, 8, n]``,
+  ``looks[b, f, g] = sees[f, g, b]``: the bad soldier's cell is fixed for a
+  battle, so the good soldier's looks at it read one small block of memory.
 - ``rl = (steps, registers, stack_size, hit_base, hit_slope, hit_floor, injured_factor,
   moving_factor)``: ints, then floats.
 """
@@ -170,9 +173,10 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
     ``out[j]`` is ``int16 [5]`` (:data:`OUT_COLUMNS`). When ``counting``,
     ``icount int64 [M]`` gains one per executed code row.
     """
-    code, consts, gene_entry, gene_start = prog
+    rows, consts, gene_entry, gene_start = prog
+    code = rows.reshape(rows.size)  # flat, C order: row pc is code[4 * pc : 4 * pc + 4]
     cell_xy, sees, toward, wall_dist, ray_cell, step_to, next_step, safe_cell = tab[:8]
-    hidden_start, hidden_cells = tab[8], tab[9]
+    hidden_start, hidden_cells, looks = tab[8], tab[9], tab[10]
     steps = rl[0]
     n = cell_xy.shape[0]
     vstack = np.zeros(value_depth, dtype=np.float64)
@@ -201,6 +205,7 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
         gcell = np.int64(hidden_cells[h0 + below(mix64(state), hidden_start[bcell + 1] - h0)])
         state += GOLDEN
         gface = 1 + below(mix64(state), 8)
+        gview = looks[bcell]  # gview[f, g]: the good soldier at g facing f sees the bad one
         ghealth, bhealth = 0, 0
         seen, hurt_it = False, False
         ecell, last_left, heard_step, bheard = NO_CELL, NO_CELL, NEVER, 0
@@ -214,7 +219,7 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
         t = 0
         while t < steps:
             t += 1
-            if sees[gface - 1, gcell, bcell]:  # the look at the start of the run
+            if gview[gface - 1, gcell]:  # the look at the start of the run
                 seen = True
                 ecell = bcell
                 regs[0] = np.float64(cell_xy[bcell, 0])
@@ -228,17 +233,17 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
             pc = gene_entry[g0 + gene]
             sp, csp, action, acell = 0, 0, -1, NO_CELL
             while action < 0:
-                op = code[pc, 0]
+                op = code[4 * pc]
                 if counting:
                     icount[pc] += 1
                 if op == L.CONST:
-                    vstack[sp] = consts[code[pc, 1]]
+                    vstack[sp] = consts[code[4 * pc + 1]]
                     sp += 1
                     pc += 1
                 elif op == L.JNC or op == L.COND:
-                    cond = code[pc, 1]
+                    cond = code[4 * pc + 1]
                     if cond == L.C_SEES:
-                        yes = sees[gface - 1, gcell, bcell]
+                        yes = gview[gface - 1, gcell]
                     elif cond == L.C_HURT:
                         yes = ghealth == INJURED
                     elif cond == L.C_SEEN:
@@ -248,9 +253,9 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                     elif cond == L.C_WE_SEE:
                         yes = sees[gface - 1, gcell, bcell] and sees[bface - 1, bcell, gcell]
                     elif cond == L.C_X_GT:
-                        yes = cell_xy[gcell, 0] > code[pc, 2]
+                        yes = cell_xy[gcell, 0] > code[4 * pc + 2]
                     elif cond == L.C_Y_GT:
-                        yes = cell_xy[gcell, 1] > code[pc, 2]
+                        yes = cell_xy[gcell, 1] > code[4 * pc + 2]
                     else:
                         top = stack_top(
                             stk, sstart, slen, L.IWG if cond == L.C_IWG_CLOSE else L.IHB
@@ -261,11 +266,11 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                         sp += 1
                         pc += 1
                     else:
-                        pc = pc + 1 if yes else code[pc, 3]
+                        pc = pc + 1 if yes else code[4 * pc + 3]
                 elif op == L.JMP:
-                    pc = code[pc, 1]
+                    pc = code[4 * pc + 1]
                 elif op == L.ACT:
-                    action = code[pc, 1]
+                    action = code[4 * pc + 1]
                 elif op == L.END:
                     action = codes.NOTHING
                 elif op == L.ADD:
@@ -283,40 +288,40 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                     pc += 1
                 elif op == L.JNGTZ:
                     sp -= 1
-                    pc = pc + 1 if vstack[sp] > 0.0 else code[pc, 1]
+                    pc = pc + 1 if vstack[sp] > 0.0 else code[4 * pc + 1]
                 elif op == L.JF:
                     sp -= 1
-                    pc = pc + 1 if vstack[sp] != 0.0 else code[pc, 1]
+                    pc = pc + 1 if vstack[sp] != 0.0 else code[4 * pc + 1]
                 elif op == L.ANDJ or op == L.ORJ:
                     if (vstack[sp - 1] != 0.0) == (op == L.ORJ):
-                        pc = code[pc, 1]  # decided: the first value is the result
+                        pc = code[4 * pc + 1]  # decided: the first value is the result
                     else:
                         sp -= 1
                         pc += 1
                 elif op == L.RAND:
                     state += GOLDEN
-                    r = below(mix64(state), code[pc, 1])
-                    pc = pc + 1 if r == 0 else code[pc, 1 + r]
+                    r = below(mix64(state), code[4 * pc + 1])
+                    pc = pc + 1 if r == 0 else code[4 * pc + 1 + r]
                 elif op == L.CALL:
                     cstack[csp] = pc + 1
                     csp += 1
-                    pc = code[pc, 1]
+                    pc = code[4 * pc + 1]
                 elif op == L.RET:
                     csp -= 1
                     pc = cstack[csp]
                 elif op == L.TURN or op == L.TURN_TO or op == L.TURN_TO_CELL:
                     if op == L.TURN:
-                        gface = ((gface + 7 + code[pc, 1]) & 7) + 1
+                        gface = ((gface + 7 + code[4 * pc + 1]) & 7) + 1
                     else:
                         if op == L.TURN_TO:
-                            dest = stack_top(stk, sstart, slen, code[pc, 1])
+                            dest = stack_top(stk, sstart, slen, code[4 * pc + 1])
                         else:
                             sp -= 1
                             dest = np.int64(vstack[sp])
                         if dest != NO_CELL and dest != gcell:
                             gface = np.int64(toward[gcell, dest])
                     v = 0.0
-                    if sees[gface - 1, gcell, bcell]:  # the look after every turn node
+                    if gview[gface - 1, gcell]:  # the look after every turn node
                         seen = True
                         ecell = bcell
                         regs[0] = np.float64(cell_xy[bcell, 0])
@@ -332,7 +337,7 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                     action = codes.MOVE_TO_CELL
                 else:
                     v = 0.0  # pushes, pops and the like return 0.0
-                    a = code[pc, 1]
+                    a = code[4 * pc + 1]
                     if op == L.XPOS:
                         v = np.float64(cell_xy[gcell, 0])
                     elif op == L.YPOS:
@@ -350,7 +355,7 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                     elif op == L.PUSH_MY:
                         stack_push(stk, sstart, slen, L.IHB, gcell)
                     elif op == L.PUSH_TARGET:
-                        cell = np.int64(ray_cell[gcell, (gface - 1 + a) & 7, code[pc, 2]])
+                        cell = np.int64(ray_cell[gcell, (gface - 1 + a) & 7, code[4 * pc + 2]])
                         stack_push(stk, sstart, slen, L.IWG, cell)
                     elif op == L.PUSH_SAFE:
                         if seen:
@@ -378,7 +383,7 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                     elif op == L.CELL_TOP:
                         v = np.float64(stack_top(stk, sstart, slen, a))
                     elif op == L.CELL_TARGET:
-                        v = np.float64(ray_cell[gcell, (gface - 1 + a) & 7, code[pc, 2]])
+                        v = np.float64(ray_cell[gcell, (gface - 1 + a) & 7, code[4 * pc + 2]])
                     elif op == L.CLOSE_CELL:
                         sp -= 1
                         cell = np.int64(vstack[sp])
@@ -422,7 +427,7 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
             bad_shoots = sees[bface - 1, bcell, gcell]
             good_shoots = action == codes.SHOOT
             good_hit, bad_hit = False, False
-            if good_shoots and sees[gface - 1, gcell, bcell]:
+            if good_shoots and gview[gface - 1, gcell]:
                 p = hit_probability(rl, distance(cell_xy, gcell, bcell), ghealth == INJURED, False)
                 state += GOLDEN
                 good_hit = uniform(mix64(state)) < p

@@ -45,12 +45,15 @@ def _canonical(array, dtype):
 
 
 def kernel_tables(arena) -> tuple:
-    """The arena's tables as the kernel's ``tab`` tuple (see :mod:`.kernels`), cached per map."""
+    """The arena's tables as the kernel's ``tab`` tuple (see :mod:`.kernels`), cached per map.
+
+    The last, ``looks``, is ``sees`` transposed to ``[bad cell, facing, good cell]``.
+    """
     key = (arena.key, jit.DISABLED)
     if key not in _TABLE_CACHE:
-        _TABLE_CACHE[key] = tuple(
-            _canonical(getattr(arena, name), TABLE_DTYPES[name]) for name in _TABLES
-        )
+        tables = tuple(_canonical(getattr(arena, name), TABLE_DTYPES[name]) for name in _TABLES)
+        looks = _canonical(np.transpose(arena.sees, (2, 0, 1)), TABLE_DTYPES["sees"])
+        _TABLE_CACHE[key] = (*tables, looks)
     return _TABLE_CACHE[key]
 
 
