@@ -98,7 +98,8 @@ def test_a_killed_scoop_worker_ends_the_run_in_bounded_time_and_it_resumes_exact
             os.killpg(proc.pid, signal.SIGKILL)
     assert time.monotonic() - killed < 60
     _no_scoop_process_left(proc.pid)
-    assert "Traceback" not in out
+    # SCOOP's broker may print its own "ZMQError: Host unreachable" traceback: none of ours
+    assert f'File "{ROOT}' not in out, out[-4000:]
     if status != 0:  # stopped: one line, and the checkpoint is whole and resumes
         assert "a worker lost?); the run's last checkpoint is kept" in out
         kept = read_checkpoint(checkpoint)
@@ -125,7 +126,7 @@ def test_ctrl_c_under_scoop_saves_the_run_as_without_scoop(tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
     _no_scoop_process_left(proc.pid)
     assert "interrupted: the run is saved in c/checkpoint.json" in out
-    assert "Traceback" not in out
+    assert "Traceback" not in out, out[-4000:]
     saved = read_checkpoint(checkpoint)
     assert saved["logbook"][-1]["gen"] == saved["generation"] - 1
     assert (tmp_path / "c" / "best.txt").exists()
