@@ -199,6 +199,7 @@ def compare(args):
         setups[f"{label}_in_process_2_threads"] = (code, False)
         setups[f"{label}_scoop_{args.scoop_workers}_workers"] = (code, True)
     measured = {name: [] for name in setups}
+    load_before = os.getloadavg()
     for _ in range(args.rounds):
         for name, (code, scoop) in setups.items():
             measured[name].append(_run_child(args, code, scoop))
@@ -227,6 +228,7 @@ def compare(args):
     print(f"same population and hall of fame in every setup: {len(digests) == 1}")
     summary = {
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
+        "load_average_1_5_15_min": {"before": load_before, "after": os.getloadavg()},
         "command": " ".join(["python", "benchmarks/generation.py", *sys.argv[1:]]),
         "population": args.population,
         "battles": args.battles,
