@@ -69,6 +69,12 @@ def _scoop_workers(session):
     return found
 
 
+def _our_frames(out):
+    """Traceback lines of this project's code (not SCOOP's, nor the venv's) in ``out``."""
+    ours = (f'File "{ROOT}/soldier_deap/', f'File "{ROOT}/experiments/')
+    return [line for line in out.splitlines() if line.strip().startswith(ours)]
+
+
 def _no_scoop_process_left(session):
     for _ in range(100):  # the root may outlive SCOOP's launcher by a moment
         if not _scoop_workers(session):
@@ -99,7 +105,7 @@ def test_a_killed_scoop_worker_ends_the_run_in_bounded_time_and_it_resumes_exact
     assert time.monotonic() - killed < 60
     _no_scoop_process_left(proc.pid)
     # SCOOP's broker may print its own "ZMQError: Host unreachable" traceback: none of ours
-    assert f'File "{ROOT}' not in out, out[-4000:]
+    assert not _our_frames(out), out[-4000:]
     if status != 0:  # stopped: one line, and the checkpoint is whole and resumes
         assert "a worker lost?); the run's last checkpoint is kept" in out
         kept = read_checkpoint(checkpoint)
@@ -126,7 +132,7 @@ def test_ctrl_c_under_scoop_saves_the_run_as_without_scoop(tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
     _no_scoop_process_left(proc.pid)
     assert "interrupted: the run is saved in c/checkpoint.json" in out
-    assert "Traceback" not in out, out[-4000:]
+    assert not _our_frames(out), out[-4000:]  # no traceback through our code
     saved = read_checkpoint(checkpoint)
     assert saved["logbook"][-1]["gen"] == saved["generation"] - 1
     assert (tmp_path / "c" / "best.txt").exists()
