@@ -79,10 +79,10 @@ def test_a_resume_refuses_a_changed_map_and_writes_nothing(here, capsys):
 
 
 def test_a_resume_honours_the_first_sessions_minutes(here):
-    # 0.0001 minutes: the deadline passes during the first generation of each session
-    assert evolve("--generations", "5", "--minutes", "0.0001", "--out", "a") == 0
+    # 1e-9 minutes (60 ns): the deadline passes during the first generation of each session
+    assert evolve("--generations", "5", "--minutes", "1e-9", "--out", "a") == 0
     first = read_checkpoint(here / "a" / "checkpoint.json")
-    assert first["generation"] == 1 and first["meta"]["minutes"] == 0.0001
+    assert first["generation"] == 1 and first["meta"]["minutes"] == 1e-9
     # no --minutes: the run's own budget, already spent, so one generation more, not four
     assert evolve("--generations", "5", "--resume", "a/checkpoint.json") == 0
     resumed = read_checkpoint(here / "a" / "checkpoint.json")
