@@ -87,7 +87,7 @@ def _no_scoop_process_left(session):
 
 
 def test_a_killed_scoop_worker_ends_the_run_in_bounded_time_and_it_resumes_exactly(tmp_path):
-    generations = ["--generations", "8"]
+    generations = ["--generations", "12"]
     straight = script(*RUN, *generations, "--out", "straight", cwd=tmp_path)
     proc = script(*RUN, *generations, "--out", "s", scoop=True, cwd=tmp_path,
                   env={"SOLDIER_DEAP_SCOOP_STALL": "4"}, stdout=subprocess.PIPE,
@@ -109,12 +109,12 @@ def test_a_killed_scoop_worker_ends_the_run_in_bounded_time_and_it_resumes_exact
     if status != 0:  # stopped: one line, and the checkpoint is whole and resumes
         assert "a worker lost?); the run's last checkpoint is kept" in out
         kept = read_checkpoint(checkpoint)
-        assert kept["generation"] < 8
+        assert kept["generation"] < 12
         resumed = script(*RUN, *generations, "--resume", "s/checkpoint.json", cwd=tmp_path)
         assert finished(resumed)[0] == 0
     assert finished(straight)[0] == 0
     ends = [read_checkpoint(tmp_path / f / "checkpoint.json") for f in ("straight", "s")]
-    assert ends[0]["generation"] == ends[1]["generation"] == 8
+    assert ends[0]["generation"] == ends[1]["generation"] == 12
     assert ends[0]["hall_of_fame"] == ends[1]["hall_of_fame"]
 
 
