@@ -395,8 +395,8 @@ def warm_start(state, config, args, deadline):
     """Whether a contextual run is (still) in its warm start; plans it on first call.
 
     The plan, kept in ``state.extra["warm"]``, is ``{"seconds": S}``
-    (``warm_share`` of the first session's ``--minutes``, which a resumed run
-    keeps, as ``--minutes`` then counts what is left) or ``{"generations": G}``
+    (``warm_share`` of the run's ``--minutes``, its whole budget in every
+    session) or ``{"generations": G}``
     (``warm_share`` of ``--generations``, the run's total in every session).
     ``state.extra["untied_at"]`` is the generation the genes untied at.
     """

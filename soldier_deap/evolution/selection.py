@@ -44,9 +44,13 @@ def selLexicase(individuals, k):  # noqa: N802 - DEAP's naming
     # Filter distinct rows, not individuals: a population holds many copies of a
     # program, and copies survive every battle together. The draws are those of
     # the textbook algorithm (a survivor drawn among the individuals, in order).
-    rows, which = np.unique(cases, axis=0, return_inverse=True)
-    which = which.reshape(-1)
-    members = [np.flatnonzero(which == r) for r in range(len(rows))]
+    # (grouped by their bytes: np.unique(axis=0) compares structured views, and a
+    # Ctrl-C inside such a comparison comes out of numpy as a TypeError)
+    groups = {}
+    for i, row in enumerate(cases):
+        groups.setdefault(row.tobytes(), []).append(i)
+    members = [np.asarray(group) for group in groups.values()]
+    rows = cases[[group[0] for group in members]]
     everyone = np.arange(len(rows))
     chosen = []
     order = list(range(cases.shape[1]))
