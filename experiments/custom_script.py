@@ -49,7 +49,12 @@ def main(argv=None):
     toolbox.register("individual", tools.initIterate, creator.Soldier, toolbox.expr)
     toolbox.register("population", tools.initRepeat, list, toolbox.individual)
     spec = EvalSpec.make("stack", "points", arena, DEFAULT_RULES, args.seed, battles=60)
-    toolbox.register("evaluate", Evaluator(spec))  # returns (mean points,)
+    evaluator = Evaluator(spec)
+    toolbox.register("evaluate", evaluator)  # returns (mean points,)
+    # eaSimple evaluates through toolbox.map once a generation: this map gives each
+    # generation new battles (the same for all its individuals), so the run learns
+    # the game, not one fixed set of battles.
+    toolbox.register("map", evaluator.map)
     toolbox.register("select", tools.selTournament, tournsize=2)
     toolbox.register("mate", operators.cxSubtree, pset=pset)
     toolbox.register("expr_mut", gp.genGrow, min_=0, max_=3)

@@ -368,13 +368,46 @@ def evaluate_population(population, spec, generation, map_=map, chunks=1):
 class Evaluator:
     """A DEAP ``toolbox.evaluate``: ``evaluator(individual) -> fitness values``.
 
-    It plays the battles of :attr:`generation` (set it before each
-    generation); for whole populations :func:`evaluate_population` is faster.
+    It plays the battles of :attr:`generation`. In your own loop, set it
+    before each generation; with DEAP's ``algorithms.eaSimple`` (and the
+    other algorithms that evaluate through ``toolbox.map`` once a
+    generation), register :meth:`map` as the toolbox's ``map`` and every
+    generation meets new battles by itself::
+
+        evaluator = Evaluator(spec)
+        toolbox.register("evaluate", evaluator)
+        toolbox.register("map", evaluator.map)
+
+    Without either, every generation would play the same battles, and the
+    run would learn those battles rather than the game.
     """
 
     def __init__(self, spec):
         self.spec = spec
         self.generation = 0
+
+    def map(self, func, iterable):
+        """A ``toolbox.map`` whose every call is a generation with battles of its own.
+
+        The call plays :attr:`generation`'s battles, then advances it by one.
+        When ``func`` is this evaluator, the individuals are played together
+        (faster, same values); any other ``func`` is mapped plainly. Returns a
+        list. DEAP's algorithms evaluate only individuals without a valid
+        fitness, so an unchanged copy keeps the fitness of the battles it
+        played before.
+        """
+        items = list(iterable)
+        if func is not self:
+            self.generation += 1
+            return list(map(func, items))
+        values = scores.get_fitness(self.spec.fitness).values
+        tallies = tallies_of(items, self.spec, self.generation) if items else []
+        self.generation += 1
+        out = []
+        for ind, t in zip(items, tallies, strict=True):
+            ind.tally = t
+            out.append(values(t))
+        return out
 
     def __call__(self, individual):
         """Return the fitness values of one individual."""
