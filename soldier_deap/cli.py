@@ -339,6 +339,9 @@ def build_parser():
     parser = OneLineParser(
         prog="soldier-deap", description="Evolve and test close-combat soldier behaviours."
     )
+    from soldier_deap import __version__
+
+    parser.add_argument("--version", action="version", version=f"soldier-deap {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
     test = sub.add_parser("test", help="play many battles of a behaviour, print the four rates")

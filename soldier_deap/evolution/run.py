@@ -47,7 +47,11 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
     is the script's own default and wins over the preset's).
     """
     parser.add_argument(
-        "--set", dest="set_name", default=set_name, choices=("plain", "stack", "typed")
+        "--set",
+        dest="set_name",
+        default=set_name,
+        choices=("plain", "stack", "typed"),
+        help=f"primitive set (default {set_name})",
     )
     parser.add_argument(
         "--preset",
@@ -85,22 +89,33 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
     parser.add_argument(
         "--population", type=positive_int, default=None, help="(from --preset: paper 2000)"
     )
-    parser.add_argument("--generations", type=positive_int, default=1000)
+    parser.add_argument(
+        "--generations", type=positive_int, default=1000, help="most generations (default 1000)"
+    )
     parser.add_argument(
         "--minutes", type=positive_minutes, default=None, help="stop after this long"
     )
-    parser.add_argument("--seed", type=non_negative_int, default=0)
+    parser.add_argument(
+        "--seed", type=non_negative_int, default=0, help="fixes the whole run (default 0)"
+    )
     parser.add_argument(
         "--map",
         default=DEFAULT_MAP,
         help="shipped map name or map file; several, separated by commas, spread the"
         " battles of every evaluation evenly over them (the final test is on the first)",
     )
-    parser.add_argument("--out", default=None, help="output folder (default runs/SET-SEED)")
+    parser.add_argument(
+        "--out", default=None, help="output folder (default: a new runs/SET-FITNESS-SEED[-N])"
+    )
     parser.add_argument(
         "--battles", type=positive_int, default=None, help="battles per evaluation (from --preset)"
     )
-    parser.add_argument("--elites", type=non_negative_int, default=1)
+    parser.add_argument(
+        "--elites",
+        type=non_negative_int,
+        default=1,
+        help="best of the hall of fame copied into each new population (default 1)",
+    )
     parser.add_argument("--checkpoint-every", type=positive_int, default=1, metavar="K")
     parser.add_argument("--resume", default=None, metavar="FILE", help="continue a checkpoint")
     parser.add_argument("--workers", type=positive_int, default=1, help="processes without SCOOP")
@@ -110,7 +125,12 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         default=5000,
         help="pick the champion among the hall of fame on N battles (0: its top)",
     )
-    parser.add_argument("--test-battles", type=non_negative_int, default=400_000)
+    parser.add_argument(
+        "--test-battles",
+        type=non_negative_int,
+        default=400_000,
+        help="battles of the champion's final test (default 400000; 0: none)",
+    )
     parser.add_argument(
         "--test-seed",
         type=non_negative_int,
@@ -272,13 +292,36 @@ def _meta(args, config):
     }
 
 
-def _progress_line(record):
+STAGE_NAMES = {
+    "staged": {1: "find", 2: "find+win", 3: "fight"},
+    "staged-wins": {1: "find", 2: "win"},
+}
+"""Names of the stages of the staged fitnesses, for progress lines."""
+
+
+def fitness_text(fitness, values):
+    """A fitness as a person reads it: ``stage 2 (win) 0.6700``, or its number(s)."""
+    stages = STAGE_NAMES.get(fitness)
+    if stages and len(values) == 2:
+        stage = int(values[0])
+        return f"stage {stage} ({stages.get(stage, '?')}) {values[1]:.4g}"
+    return ", ".join(f"{v:.4g}" for v in values)
+
+
+def _left(seconds):
+    return f"{seconds / 60:.0f} min" if seconds >= 90 else f"{seconds:.0f} s"
+
+
+def _progress_line(record, fitness="", generations=None, left=None):
+    """One line of a run's progress; ``left``: an estimate of the seconds to go."""
     best = record["best"]
-    fitness = ", ".join(f"{v:.4g}" for v in best["fitness"])
+    of = f" of {generations}" if generations else ""
+    eta = "" if left is None else f"  ~{_left(left)} left"
     return (
-        f"gen {record['gen']:4d}  best ({fitness})  success {best['success']:6.1%}  "
-        f"perfect {best['perfect']:6.1%}  found {best['found']:6.1%}  "
-        f"killed {best['killed']:6.1%}  size {best['size']:4d}  {record['seconds']:.1f} s"
+        f"gen {record['gen'] + 1:4d}{of}  best {fitness_text(fitness, best['fitness'])}  "
+        f"success {best['success']:6.1%}  perfect {best['perfect']:6.1%}  "
+        f"found {best['found']:6.1%}  killed {best['killed']:6.1%}  size {best['size']:4d}  "
+        f"{record['seconds']:.1f} s{eta}"
     )
 
 
@@ -328,7 +371,13 @@ def run(args, out=sys.stdout):
 
     def on_generation(state, entry):
         if not args.quiet:
-            print(_progress_line(entry), file=out, flush=True)
+            # the sooner of what the generations and the minutes leave
+            spent = state.elapsed / max(1, state.generation)
+            left = [spent * (args.generations - state.generation)]
+            if deadline is not None:
+                left.append(max(0.0, deadline - time.monotonic()))
+            line = _progress_line(entry, config.fitness, args.generations, min(left))
+            print(line, file=out, flush=True)
         with open(log_path, "a", encoding="utf-8") as log:
             log.write(dumps(entry) + "\n")
         if state.generation % args.checkpoint_every == 0:
@@ -340,6 +389,14 @@ def run(args, out=sys.stdout):
             print(f"genes untied at generation {state.generation}", file=out, flush=True)
 
     interrupted = False
+    if not args.quiet and state.generation == 0:
+        print(
+            f"{folder}: population {args.population}, preset {args.preset}"
+            f" ({config.fitness}, {getattr(args, 'selection', '')}); the first generation"
+            " also compiles the battle engine (numba: up to a minute the first time)",
+            file=out,
+            flush=True,
+        )
     try:
         common = dict(elites=args.elites, chunks=chunks, on_generation=on_generation)
         if not isinstance(config, CGPConfig) or warm_phase(
@@ -361,7 +418,24 @@ def run(args, out=sys.stdout):
     result = finish(state, toolbox, arena, args, folder, out, interrupted)
     folders.release(lock)
     result["interrupted"] = interrupted
+    if not args.quiet and not interrupted and "best_file" in result:
+        print(what_next(result, folder), file=out, flush=True)
     return result
+
+
+def what_next(result, folder):
+    """The lines a finished run ends with: where its files are, what to run next."""
+    best = result["best_file"]
+    lines = [f"done: {result['generations']} generations in {_left(result['elapsed'])}."]
+    lines.append(f"  best program: {best}")
+    if "test" in result:
+        lines.append(f"  its test:     {os.path.join(folder, 'test.json')}")
+    lines.append(f"  progress:     {os.path.join(folder, 'progress.png')}")
+    lines.append("next:")
+    lines.append(f"  soldier-deap test {best} --map bunker     # on another map")
+    lines.append(f"  soldier-deap replay {best} --pick first-loss --out loss.gif")
+    lines.append(f"  soldier-deap show {best} --listing --battles 2000")
+    return "\n".join(lines)
 
 
 def warm_phase(state, toolbox, args, deadline, on_untie, **options):

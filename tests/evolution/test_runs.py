@@ -197,9 +197,10 @@ def test_ctrl_c_keeps_the_last_checkpoint_and_the_run_resumes(tmp_path):
     assert "interrupted" in out
     stopped = read_checkpoint(checkpoint)
     assert 3 <= stopped["generation"] < 100000
-    last_gen = int(out.strip().splitlines()[-2].split()[1])  # the last progress line
+    # the last progress line: "gen N of M", N the generations evaluated so far
+    last_gen = int(out.strip().splitlines()[-2].split()[1])
     # every generation shown is in the checkpoint, and the checkpoint is whole
-    assert stopped["generation"] >= last_gen + 1
+    assert stopped["generation"] >= last_gen
     assert stopped["logbook"][-1]["gen"] == stopped["generation"] - 1
     resumed = run_script(
         [*args[:4], str(stopped["generation"] + 2), *args[5:], "--resume", "run/checkpoint.json"],
