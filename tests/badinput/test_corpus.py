@@ -84,7 +84,7 @@ CASES = {
     "behaviour missing": (
         ["show", "nothere.txt"],
         "soldier-deap: error: no behaviour file 'nothere.txt' (shipped examples by name:"
-        " idle, scout, turn_and_shoot, typed_scout, wall_walker)",
+        " champion_stack, idle, scout, turn_and_shoot, typed_scout, wall_walker)",
     ),
     "5000-digit parameter": (
         ["show", "long.txt"],
