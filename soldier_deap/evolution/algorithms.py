@@ -12,13 +12,13 @@ exactly as if it had not stopped.
 import copy
 import random
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from deap import tools
 
 from soldier_deap import scores
-from soldier_deap.evolution.evaluate import evaluate_population
+from soldier_deap.evolution.evaluate import evaluate_population, map_shares, tallies_of
 from soldier_deap.genes import Gene
 
 
@@ -133,14 +133,8 @@ def vary(population, toolbox, n, cxpb, mutpb):
 
 def demes(size, islands):
     """Split ``range(size)`` into ``islands`` contiguous ``range`` s of near-equal size."""
-    islands = max(1, min(islands, size))
-    step, extra = divmod(size, islands)
-    out, start = [], 0
-    for i in range(islands):
-        stop = start + step + (1 if i < extra else 0)
-        out.append(range(start, stop))
-        start = stop
-    return out
+    shares = map_shares(size, max(1, min(islands, size)))
+    return [range(offset, offset + count) for offset, count in shares]
 
 
 def vary_islands(population, toolbox, n, cxpb, mutpb, islands, migrate):
@@ -182,10 +176,6 @@ def retest(population, toolbox, generation, top, battles):
     indices ``RETEST_FIRST_BATTLE + g * battles ..``, neither training,
     validation nor test battles. Ties keep the population's order.
     """
-    from dataclasses import replace
-
-    from soldier_deap.evolution.evaluate import tallies_of
-
     spec = toolbox.spec
     order = sorted(range(len(population)), key=lambda i: population[i].fitness, reverse=True)
     chosen = [population[i] for i in order[:top]]

@@ -186,16 +186,13 @@ def _fast_evaluations(spec, first, individuals=None, packed=None):
     """
     from soldier_deap.engine.play import evaluate_pack, prepare
 
-    rules, pset, arena = _context(spec)
-    arenas = [arena, *_more_arenas(spec.more_maps)] if spec.more_maps else [arena]
+    rules, pset, _ = _context(spec)
     tallies, cases = None, []
-    for a, (offset, count) in zip(arenas, map_shares(spec.battles, len(arenas)), strict=True):
+    for a, start, count in _map_blocks(spec, first):
         if packed is None or spec.context is not None:  # contexts' selectors depend on the map
             trees, selectors = _behaviours(individuals, spec, a, rules)
             packed = prepare(trees, a, rules, pset=pset, selectors=selectors)
-        part, case = evaluate_pack(
-            packed, a, rules, spec.seed, first + offset, count, cases=spec.cases
-        )
+        part, case = evaluate_pack(packed, a, rules, spec.seed, start, count, cases=spec.cases)
         tallies = part if tallies is None else [x + y for x, y in zip(tallies, part, strict=True)]
         cases.append(case)
     if not spec.cases:
@@ -204,54 +201,35 @@ def _fast_evaluations(spec, first, individuals=None, packed=None):
     return [(t, case[i]) for i, t in enumerate(tallies)]
 
 
+def _map_blocks(spec, first):
+    """``[(arena, first battle, count), ...]``: the maps of ``spec`` and their battles."""
+    _, _, arena = _context(spec)
+    arenas = [arena, *_more_arenas(spec.more_maps)] if spec.more_maps else [arena]
+    shares = map_shares(spec.battles, len(arenas))
+    return [(a, first + offset, count) for a, (offset, count) in zip(arenas, shares, strict=True)]
+
+
 def _outcomes_of(individuals, spec, generation, first_battle=None):
-    rules, pset, arena = _context(spec)
-    first = spec.first_battle(generation) if first_battle is None else first_battle
-    if not spec.more_maps:
-        return _outcomes_on(individuals, spec, arena, rules, pset, first, spec.battles)
+    """``(outcomes, rules)`` of each individual on the reference engine, over every map."""
+    from soldier_deap.engine.reference import play_reference
     from soldier_deap.records import Outcomes
 
-    arenas = [arena, *_more_arenas(spec.more_maps)]
-    parts = [
-        _outcomes_on(individuals, spec, a, rules, pset, first + offset, count)
-        for a, (offset, count) in zip(arenas, map_shares(spec.battles, len(arenas)), strict=True)
-    ]
-    return [
-        (Outcomes.concatenate([part[i][0] for part in parts]), rules)
-        for i in range(len(individuals))
-    ]
-
-
-def _outcomes_on(individuals, spec, arena, rules, pset, first, count):
-    """``(outcomes, rules)`` of each individual on battles ``first .. first + count - 1``."""
-    trees, selectors = _behaviours(individuals, spec, arena, rules)
-    if spec.engine == "reference":
-        from soldier_deap.engine.reference import play_reference
-        from soldier_deap.records import Outcomes
-
-        battles = range(first, first + count)
-        return [
-            (
-                Outcomes.from_records(
-                    play_reference(t, pset, arena, rules, spec.seed, battles, selector)
-                ),
-                rules,
+    rules, pset, _ = _context(spec)
+    first = spec.first_battle(generation) if first_battle is None else first_battle
+    parts = []
+    for arena, start, count in _map_blocks(spec, first):
+        trees, selectors = _behaviours(individuals, spec, arena, rules)
+        battles = range(start, start + count)
+        parts.append([
+            Outcomes.from_records(
+                play_reference(t, pset, arena, rules, spec.seed, battles, selector)
             )
             for t, selector in zip(trees, selectors or [None] * len(trees), strict=True)
-        ]
-    from soldier_deap.engine.play import play_many
-
-    outcomes = play_many(
-        trees,
-        arena,
-        rules,
-        spec.seed,
-        count,
-        pset=pset,
-        selectors=selectors,
-        first_battle=first,
-    )
-    return [(o, rules) for o in outcomes]
+        ])  # fmt: skip
+    return [
+        (part[0] if len(parts) == 1 else Outcomes.concatenate(part), rules)
+        for part in zip(*parts, strict=True)
+    ]
 
 
 def choose_champion(candidates, spec, battles):
@@ -317,14 +295,8 @@ def run_task(task):
 
 def chunked(items, chunks):
     """Split a list into at most ``chunks`` contiguous pieces of near-equal size."""
-    chunks = max(1, min(chunks, len(items)))
-    size, extra = divmod(len(items), chunks)
-    out, start = [], 0
-    for i in range(chunks):
-        stop = start + size + (1 if i < extra else 0)
-        out.append(items[start:stop])
-        start = stop
-    return out
+    shares = map_shares(len(items), max(1, min(chunks, len(items))))
+    return [items[offset : offset + count] for offset, count in shares]
 
 
 def evaluate_population(population, spec, generation, map_=map, chunks=1):

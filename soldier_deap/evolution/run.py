@@ -282,7 +282,7 @@ def _meta(args, config):
         "seed": args.seed,
         "population": args.population,
         "battles": args.battles,
-        "selection": config.gp.selection if isinstance(config, CGPConfig) else config.selection,
+        "selection": args.selection,
         "tournament": args.tournament,
         "islands": args.islands,
         "migrate_every": args.migrate_every,

@@ -26,32 +26,32 @@ from soldier_deap.reproduce.techniques import RATES, read_json, read_log
 TRAPPED_BELOW = 0.20
 """A run whose champion wins less than this share of its test battles is *trapped*."""
 
+
+def _wins(*options):
+    # the paper's settings with the staged-wins fitness, then ``options``
+    return ["--preset", "paper", "--fitness", "staged-wins", *options]
+
+
 CONFIGS = {
     "paper": ("the paper's settings: staged fitness, tournaments of 2", ["--preset", "paper"]),
-    "wins": (
-        "staged-wins fitness (find, then win), tournaments of 2",
-        ["--preset", "paper", "--fitness", "staged-wins"],
-    ),
+    "wins": ("staged-wins fitness (find, then win), tournaments of 2", _wins()),
     "wins-lexicase": (
         "staged-wins fitness, lexicase selection over the generation's battles",
-        ["--preset", "paper", "--fitness", "staged-wins", "--selection", "lexicase"],
+        _wins("--selection", "lexicase"),
     ),
     "wins-retest": (
         "staged-wins fitness, the 10 best of each generation retested on 1,000 battles",
-        ["--preset", "paper", "--fitness", "staged-wins", "--retest", "1000"],
+        _wins("--retest", "1000"),
     ),
     "wins-islands": (
         "staged-wins fitness, 4 islands, ring migration every 10 generations",
-        ["--preset", "paper", "--fitness", "staged-wins", "--islands", "4"],
+        _wins("--islands", "4"),
     ),
     "wins-double": (
         "staged-wins fitness, double tournament (fitness 2, then size 1.4): bloat control",
-        ["--preset", "paper", "--fitness", "staged-wins", "--selection", "double"],
+        _wins("--selection", "double"),
     ),
-    "wins-t4": (
-        "staged-wins fitness, tournaments of 4",
-        ["--preset", "paper", "--fitness", "staged-wins", "--tournament", "4"],
-    ),
+    "wins-t4": ("staged-wins fitness, tournaments of 4", _wins("--tournament", "4")),
     "paper-retest": (
         "the paper's settings, the 10 best of each generation retested on 1,000 battles",
         ["--preset", "paper", "--retest", "1000"],
@@ -62,29 +62,11 @@ CONFIGS = {
     ),
     "wins-lexicase-retest": (
         "staged-wins fitness, lexicase selection, the 10 best retested on 1,000 battles",
-        [
-            "--preset",
-            "paper",
-            "--fitness",
-            "staged-wins",
-            "--selection",
-            "lexicase",
-            "--retest",
-            "1000",
-        ],
+        _wins("--selection", "lexicase", "--retest", "1000"),
     ),
     "wins-lexicase-islands": (
         "staged-wins fitness, lexicase selection within 4 islands",
-        [
-            "--preset",
-            "paper",
-            "--fitness",
-            "staged-wins",
-            "--selection",
-            "lexicase",
-            "--islands",
-            "4",
-        ],
+        _wins("--selection", "lexicase", "--islands", "4"),
     ),
     "strong": ("the `strong` preset (the default)", ["--preset", "strong"]),
     "strong-3maps": (
