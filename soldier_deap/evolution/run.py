@@ -10,6 +10,7 @@ rates over generations).
 
 import argparse
 import os
+import signal
 import sys
 import time
 
@@ -397,6 +398,8 @@ def run(args, out=sys.stdout):
             file=out,
             flush=True,
         )
+    signalled = []
+    previous = _note_interrupts(signalled)
     try:
         common = dict(elites=args.elites, chunks=chunks, on_generation=on_generation)
         if not isinstance(config, CGPConfig) or warm_phase(
@@ -408,7 +411,16 @@ def run(args, out=sys.stdout):
             )  # fmt: skip
     except KeyboardInterrupt:
         interrupted = True
+    except Exception:
+        # numpy can turn a KeyboardInterrupt raised inside it into another error
+        # (a TypeError): after a Ctrl-C, that error is the Ctrl-C. The state is
+        # still the last generation's, as eaSoldier changes it only at the end.
+        if not signalled:
+            raise
+        interrupted = True
     finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
         close()
     save_checkpoint(checkpoint, state, meta)
     if interrupted:
@@ -436,6 +448,24 @@ def what_next(result, folder):
     lines.append(f"  soldier-deap replay {best} --pick first-loss --out loss.gif")
     lines.append(f"  soldier-deap show {best} --listing --battles 2000")
     return "\n".join(lines)
+
+
+def _note_interrupts(signalled):
+    # Chain the current Ctrl-C handler with one that notes it ran; returns the
+    # handler to restore (None when signals cannot be set here).
+    try:
+        current = signal.getsignal(signal.SIGINT)
+        if not callable(current):
+            return None
+
+        def handler(signum, frame):
+            signalled.append(signum)
+            current(signum, frame)
+
+        signal.signal(signal.SIGINT, handler)
+        return current
+    except ValueError:  # not the main thread
+        return None
 
 
 def warm_phase(state, toolbox, args, deadline, on_untie, **options):
