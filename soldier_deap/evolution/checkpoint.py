@@ -130,35 +130,56 @@ def state_to_json(state, meta):
 
 @contextlib.contextmanager
 def _signals_held():
-    """Hold Ctrl-C and SIGTERM back (delivered at the end) where the OS allows it."""
-    held = {signal.SIGINT, signal.SIGTERM}
+    """Run the block whole: a Ctrl-C or SIGTERM in it is acted on at its end.
+
+    Blocking the signals in the OS is not enough: one that came just before
+    has already been noted, and Python would run its handler inside the block.
+    So Python's handlers are swapped for one that only notes the signal, then
+    put back and called. Outside the main thread signals never interrupt.
+    """
+    held = []
+    previous = {}
     try:
-        before = signal.pthread_sigmask(signal.SIG_BLOCK, held)
-    except (AttributeError, ValueError, OSError):  # not POSIX
-        yield
-        return
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            handler = signal.getsignal(signum)
+            if callable(handler):
+                previous[signum] = signal.signal(signum, lambda n, frame: held.append(n))
+    except ValueError:  # not the main thread
+        pass
+    except BaseException:  # a signal while swapping: put back what was swapped
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        raise
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, before)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+        for signum in dict.fromkeys(held):
+            previous[signum](signum, None)
 
 
 class _Writer:
     """One background thread writing checkpoints, one at a time, in the order asked."""
 
     def __init__(self):
-        self.thread = None
+        # Completion is counted under a condition, not learnt from Thread.join:
+        # in CPython 3.11 a Ctrl-C inside join() can mark a running thread as
+        # stopped, and the next join() would return while the write goes on.
+        self.done = threading.Condition()
+        self.pending = 0
         self.error = None
 
     def join(self):
-        if self.thread is not None:
-            self.thread.join()  # a Ctrl-C here leaves the write going; the next join waits
-            self.thread = None
+        with self.done:
+            while self.pending:
+                self.done.wait()  # a Ctrl-C here leaves the count as it is
 
     def wait(self):
         self.join()
-        if self.error is not None:
+        with self.done:
             error, self.error = self.error, None
+        if error is not None:
             raise error
 
     def start(self, path, snap):
@@ -169,12 +190,22 @@ class _Writer:
                 write_text(path, dumps(snapshot_to_json(snap)), fsync=True)
             except BaseException as error:  # raised in the main thread by the next wait()
                 self.error = error
+            finally:
+                with self.done:
+                    self.pending -= 1
+                    self.done.notify_all()
 
         # not a daemon: the interpreter waits for a write in progress before it exits
         thread = threading.Thread(target=write, name="checkpoint-writer")
-        with _signals_held():  # a Ctrl-C between start and record would lose the thread
-            thread.start()
-            self.thread = thread
+        with _signals_held():  # a Ctrl-C between the count and the start would break it
+            with self.done:
+                self.pending += 1
+            try:
+                thread.start()
+            except BaseException:
+                with self.done:
+                    self.pending -= 1
+                raise
 
 
 _WRITER = _Writer()

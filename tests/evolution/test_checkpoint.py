@@ -132,3 +132,41 @@ def test_a_failed_background_write_is_raised_by_the_next_call(
     monkeypatch.setattr(os, "replace", real)
     assert path.read_bytes() == before and os.listdir(tmp_path) == ["c.json"]
     wait_for_checkpoints()  # the error was raised once, not again
+
+
+def test_a_ctrl_c_in_a_held_block_comes_at_its_end():
+    import signal
+    import time
+
+    finished = []
+    with pytest.raises(KeyboardInterrupt):
+        with checkpoint._signals_held():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.1)  # the handler has had every chance to run
+            finished.append(True)
+    assert finished == [True]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_a_ctrl_c_while_waiting_for_a_write_leaves_it_waited_for(
+    one_generation, tmp_path, monkeypatch
+):
+    import signal
+
+    state, _ = one_generation
+    path = tmp_path / "c.json"
+    go = threading.Event()
+    serialise = checkpoint.snapshot_to_json
+
+    def slow(snap):
+        assert go.wait(30)
+        return serialise(snap)
+
+    monkeypatch.setattr(checkpoint, "snapshot_to_json", slow)
+    save_checkpoint(path, state, {"n": 3}, wait=False)
+    threading.Timer(0.2, os.kill, (os.getpid(), signal.SIGINT)).start()
+    with pytest.raises(KeyboardInterrupt):
+        wait_for_checkpoints()  # Ctrl-C while the write is going on
+    threading.Timer(0.3, go.set).start()
+    # the next wait still waits for that write (CPython 3.11's Thread.join would not)
+    assert read_checkpoint(path)["meta"] == {"n": 3}
