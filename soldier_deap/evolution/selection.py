@@ -40,20 +40,10 @@ def selLexicase(individuals, k):  # noqa: N802 - DEAP's naming
     """
     if not individuals:
         raise ValueError("selLexicase needs individuals to select from")
-    cases = np.stack([np.asarray(ind.cases, dtype=np.int8) for ind in individuals])
-    # Filter distinct rows, not individuals: a population holds many copies of a
-    # program, and copies survive every battle together. The draws are those of
-    # the textbook algorithm (a survivor drawn among the individuals, in order).
-    # (grouped by their bytes: np.unique(axis=0) compares structured views, and a
-    # Ctrl-C inside such a comparison comes out of numpy as a TypeError)
-    groups = {}
-    for i, row in enumerate(cases):
-        groups.setdefault(row.tobytes(), []).append(i)
-    members = [np.asarray(group) for group in groups.values()]
-    rows = cases[[group[0] for group in members]]
+    members, rows = _distinct_rows(individuals)
     everyone = np.arange(len(rows))
     chosen = []
-    order = list(range(cases.shape[1]))
+    order = list(range(rows.shape[1]))
     for _ in range(k):
         random.shuffle(order)
         candidates = everyone
@@ -67,6 +57,35 @@ def selLexicase(individuals, k):  # noqa: N802 - DEAP's naming
             raise AssertionError("lexicase: distinct case rows tied on every battle")
         chosen.append(individuals[int(pool[random.randrange(len(pool))])])
     return chosen
+
+
+def _distinct_rows(individuals):
+    # Filter distinct rows, not individuals: a population holds many copies of a
+    # program, and copies survive every battle together. The draws are those of
+    # the textbook algorithm (a survivor drawn among the individuals, in order).
+    # (grouped by their bytes: np.unique(axis=0) compares structured views, and a
+    # Ctrl-C inside such a comparison comes out of numpy as a TypeError)
+    #
+    # A breeding loop asks for one or two parents at a time from the same
+    # population, so the grouping of the last population asked about is kept:
+    # it was two thirds of a generation's time. The key is the identity of each
+    # individual's cases (arrays an evaluation replaces, never changes); the
+    # cache holds them, so their ids cannot be reused meanwhile.
+    arrays = [ind.cases for ind in individuals]
+    key = tuple(map(id, arrays))
+    if _LAST.get("key") != key:
+        cases = np.stack([np.asarray(a, dtype=np.int8) for a in arrays])
+        groups = {}
+        for i, row in enumerate(cases):
+            groups.setdefault(row.tobytes(), []).append(i)
+        members = [np.asarray(group) for group in groups.values()]
+        rows = cases[[group[0] for group in members]]
+        _LAST.clear()
+        _LAST.update(key=key, arrays=arrays, members=members, rows=rows)
+    return _LAST["members"], _LAST["rows"]
+
+
+_LAST = {}
 
 
 SELECTIONS = ("tournament", "double", "lexicase")

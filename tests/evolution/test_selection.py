@@ -70,6 +70,24 @@ def test_lexicase_on_copies_agrees_with_the_textbook_algorithm():
     assert [p.name for p in ours] == [p.name for p in expected]
 
 
+def test_lexicase_one_parent_at_a_time_agrees_and_sees_a_new_evaluation():
+    # A breeding loop asks for one parent at a time (the grouping is kept between calls)
+    rng = np.random.default_rng(5)
+    people = [Case(i, rng.integers(0, 5, size=20)) for i in range(30)]
+    random.seed(2)
+    ours = [selLexicase(people, 1)[0] for _ in range(50)]
+    textbook = random.Random(2)
+    expected = [naive_lexicase(people, 1, textbook)[0] for _ in range(50)]
+    assert [p.name for p in ours] == [p.name for p in expected]
+    # re-evaluated: new case arrays, and one individual now best on every battle
+    for p in people:
+        p.cases = np.zeros(20, dtype=np.int8)
+    people[7].cases = np.full(20, 4, dtype=np.int8)
+    assert {p.name for p in selLexicase(people, 10)} == {7}
+    others = [Case(i, rng.integers(0, 5, size=20)) for i in range(100, 110)]
+    assert {p.name for p in selLexicase(others, 20)} <= set(range(100, 110))
+
+
 def test_lexicase_always_picks_an_individual_best_on_every_battle():
     people = [Case(0, [1, 2, 0, 3]), Case(1, [4, 4, 1, 3]), Case(2, [0, 4, 1, 1])]
     random.seed(0)
