@@ -21,6 +21,8 @@ import random
 import numpy as np
 from deap import tools
 
+from soldier_deap.engine.jit import njit
+
 
 def selLexicase(individuals, k):  # noqa: N802 - DEAP's naming
     """Select ``k`` individuals by lexicase selection over their battles.
@@ -41,22 +43,40 @@ def selLexicase(individuals, k):  # noqa: N802 - DEAP's naming
     if not individuals:
         raise ValueError("selLexicase needs individuals to select from")
     members, rows = _distinct_rows(individuals)
-    everyone = np.arange(len(rows))
+    scratch = np.empty(len(rows), dtype=np.int64)
     chosen = []
     order = list(range(rows.shape[1]))
     for _ in range(k):
         random.shuffle(order)
-        candidates = everyone
-        for case in order:
-            if len(candidates) == 1:
-                break
-            column = rows[candidates, case]
-            candidates = candidates[column == column.max()]
-        pool = members[int(candidates[0])]
-        if len(candidates) > 1:  # distinct rows cannot tie on every battle
+        survivor = _survivor(rows, np.asarray(order, dtype=np.int64), scratch)
+        if survivor < 0:  # distinct rows cannot tie on every battle
             raise AssertionError("lexicase: distinct case rows tied on every battle")
+        pool = members[survivor]
         chosen.append(individuals[int(pool[random.randrange(len(pool))])])
     return chosen
+
+
+@njit
+def _survivor(rows, order, candidates):
+    # rows: int8[R, B] distinct case rows; order: int64[B] the battles in the
+    # order of this pick; candidates: int64[R] scratch. Returns the row left
+    # after cutting to each battle's best in turn (-1 if several are left).
+    n = rows.shape[0]
+    for j in range(n):
+        candidates[j] = j
+    for case in order:
+        if n == 1:
+            break
+        best = rows[candidates[0], case]
+        for j in range(1, n):
+            best = max(best, rows[candidates[j], case])
+        kept = 0
+        for j in range(n):
+            if rows[candidates[j], case] == best:
+                candidates[kept] = candidates[j]
+                kept += 1
+        n = kept
+    return candidates[0] if n == 1 else -1
 
 
 def _distinct_rows(individuals):
