@@ -31,6 +31,9 @@ Three ways to run it:
   printed as one JSON line.
 - ``--code DIR`` (with ``--child``): import ``soldier_deap`` from ``DIR``.
 
+``--selection lexicase`` measures the strong preset's search (``staged-wins``,
+lexicase selection) instead of the paper's tournaments.
+
 Usage: ``python benchmarks/generation.py [--population 2000] [--warm 5]
 [--repeats 3] [--rounds 2] [--baseline DIR] [--now DIR]``.
 """
@@ -52,6 +55,13 @@ def _arguments(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--population", type=int, default=2000)
     parser.add_argument("--battles", type=int, default=120)
+    parser.add_argument(
+        "--selection",
+        choices=("tournament", "lexicase"),
+        default="tournament",
+        help="tournament: the paper's staged fitness and tournaments of 2 (issue 11's setting);"
+        " lexicase: the strong preset's staged-wins fitness and lexicase selection",
+    )
     parser.add_argument("--warm", type=int, default=5, help="generations before timing")
     parser.add_argument("--repeats", type=int, default=3, help="timed generations")
     parser.add_argument("--seed", type=int, default=1)
@@ -98,7 +108,13 @@ def child(args):
     from soldier_deap.evolution import algorithms, parallel
     from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
 
-    toolbox = make_toolbox(GPConfig(set_name="stack", battles=args.battles), get_arena(), seed=1)
+    if args.selection == "lexicase":  # the strong preset's search
+        config = GPConfig(
+            set_name="stack", battles=args.battles, fitness="staged-wins", selection="lexicase"
+        )
+    else:
+        config = GPConfig(set_name="stack", battles=args.battles)
+    toolbox = make_toolbox(config, get_arena(), seed=1)
     map_, workers, close = parallel.make_map(1)
     toolbox.register("map", map_)
     chunks = 1 if workers == 1 else 4 * workers
@@ -152,6 +168,7 @@ def _run_child(args, code, scoop):
     prefix = ["-m", "scoop", "-n", str(args.scoop_workers)] if scoop else []
     cmd = [sys.executable, *prefix, os.path.abspath(__file__), "--child", "--code", code]
     cmd += ["--population", str(args.population), "--battles", str(args.battles)]
+    cmd += ["--selection", args.selection]
     cmd += ["--warm", str(args.warm), "--repeats", str(args.repeats), "--seed", str(args.seed)]
     if not scoop:
         cmd += ["--threads", "2"]
@@ -232,6 +249,7 @@ def compare(args):
         "command": " ".join(["python", "benchmarks/generation.py", *sys.argv[1:]]),
         "population": args.population,
         "battles": args.battles,
+        "selection": args.selection,
         "warm_generations": args.warm,
         "timed_generations_per_round": args.repeats,
         "rounds": args.rounds,

@@ -88,6 +88,17 @@ def positive_minutes(text):
     return value
 
 
+def share(text):
+    """A share of the time: a number in ``(0, 1]``, or an ``argparse`` error naming it."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1], got {text!r}") from None
+    if not 0 < value <= 1:
+        raise argparse.ArgumentTypeError(f"must be a share in (0, 1], got {text}")
+    return value
+
+
 def delay(text):
     """Seconds between ASCII frames: a number in ``0..MAX_DELAY``."""
     try:

@@ -11,9 +11,11 @@ import contextlib
 import copy
 import hashlib
 import json
+import math
 import os
 import signal
 import threading
+import time
 
 from deap import gp, tools
 
@@ -169,6 +171,7 @@ class _Writer:
         self.done = threading.Condition()
         self.pending = 0
         self.error = None
+        self.seconds = 0.0  # the wall time of the last write, in its thread
 
     def join(self):
         with self.done:
@@ -186,8 +189,10 @@ class _Writer:
         self.wait()  # the previous write first: writes of one path never overlap
 
         def write():
+            started = time.monotonic()
             try:
                 write_text(path, dumps(snapshot_to_json(snap)), fsync=True)
+                self.seconds = time.monotonic() - started
             except BaseException as error:  # raised in the main thread by the next wait()
                 self.error = error
             finally:
@@ -223,6 +228,36 @@ def save_checkpoint(path, state, meta, wait=True):
     _WRITER.start(os.fspath(path), snapshot(state, meta))
     if wait:
         _WRITER.wait()
+
+
+def last_write_seconds():
+    """The wall time, in seconds, of the last finished checkpoint write (0.0 before any)."""
+    return _WRITER.seconds
+
+
+class Pacer:
+    """When to checkpoint so that checkpoints cost at most ``share`` of a run's wall time.
+
+    After a checkpoint that cost ``c`` seconds (taking the snapshot, and the
+    previous background write), the next is due ``c / share`` seconds later:
+    cheap checkpoints (small runs) are written every generation, costly ones
+    (a long logbook, a large population) less often. ``share >= 1`` makes
+    every checkpoint due. A Ctrl-C still saves the run's last state.
+    """
+
+    def __init__(self, share=0.05):
+        if not share > 0:
+            raise ValueError(f"the share of checkpoints must be > 0, got {share!r}")
+        self.share = share
+        self.next = -math.inf
+
+    def due(self, now):
+        """Whether a checkpoint is due at ``now`` (``time.monotonic()`` seconds)."""
+        return self.share >= 1 or now >= self.next
+
+    def spent(self, now, cost):
+        """Note a checkpoint taken at ``now`` that cost ``cost`` seconds."""
+        self.next = now + cost / self.share
 
 
 def wait_for_checkpoints():

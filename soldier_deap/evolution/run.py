@@ -22,13 +22,16 @@ from soldier_deap.argtypes import (
     one_line_errors,
     positive_int,
     positive_minutes,
+    share,
 )
 from soldier_deap.atomic import dumps, write_json, write_text
 from soldier_deap.evolution import folders, parallel, presets, selection
 from soldier_deap.evolution.algorithms import describe, eaSoldier, new_state
 from soldier_deap.evolution.cgp import CGPConfig, cgp_extra_step, make_cgp_toolbox, tied_toolbox
 from soldier_deap.evolution.checkpoint import (
+    Pacer,
     check_same_run,
+    last_write_seconds,
     load_checkpoint,
     logbook_entries,
     save_checkpoint,
@@ -117,7 +120,21 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         default=1,
         help="best of the hall of fame copied into each new population (default 1)",
     )
-    parser.add_argument("--checkpoint-every", type=positive_int, default=1, metavar="K")
+    parser.add_argument(
+        "--checkpoint-every",
+        type=positive_int,
+        default=1,
+        metavar="K",
+        help="a checkpoint after every K generations at most (default 1)",
+    )
+    parser.add_argument(
+        "--checkpoint-share",
+        type=share,
+        default=0.05,
+        metavar="F",
+        help="checkpoints take at most this share of the run's time; 1: every K generations"
+        " (default 0.05)",
+    )
     parser.add_argument("--resume", default=None, metavar="FILE", help="continue a checkpoint")
     parser.add_argument("--workers", type=positive_int, default=1, help="processes without SCOOP")
     parser.add_argument(
@@ -369,6 +386,7 @@ def run(args, out=sys.stdout):
             log.write(dumps(entry) + "\n")
     # --minutes is the whole run's budget: a resumed run has spent state.elapsed of it
     deadline = time.monotonic() + 60 * args.minutes - state.elapsed if args.minutes else None
+    pacer = Pacer(getattr(args, "checkpoint_share", 1.0))
 
     def on_generation(state, entry):
         if not args.quiet:
@@ -381,8 +399,11 @@ def run(args, out=sys.stdout):
             print(line, file=out, flush=True)
         with open(log_path, "a", encoding="utf-8") as log:
             log.write(dumps(entry) + "\n")
-        if state.generation % args.checkpoint_every == 0:
+        now = time.monotonic()
+        if state.generation % args.checkpoint_every == 0 and pacer.due(now):
             save_checkpoint(checkpoint, state, meta, wait=False)  # written meanwhile
+            # its snapshot, and the previous write (finished: save waited for it)
+            pacer.spent(now, time.monotonic() - now + last_write_seconds())
 
     def on_untie(state):
         save_checkpoint(checkpoint, state, meta)

@@ -228,6 +228,11 @@ CASES = {
         "soldier-deap evolve: error: argument --minutes: must be a positive number of minutes,"
         " got inf (see --help)",
     ),
+    "evolve --checkpoint-share 0": (
+        ["evolve", *TINY, "--checkpoint-share", "0", "--out", "new"],
+        "soldier-deap evolve: error: argument --checkpoint-share: must be a share in (0, 1],"
+        " got 0 (see --help)",
+    ),
     "evolve --out is a file": (
         ["evolve", *TINY, "--out", "afile"],
         "soldier-deap: error: --out afile: a file, not a folder",

@@ -170,3 +170,15 @@ def test_a_ctrl_c_while_waiting_for_a_write_leaves_it_waited_for(
     threading.Timer(0.3, go.set).start()
     # the next wait still waits for that write (CPython 3.11's Thread.join would not)
     assert read_checkpoint(path)["meta"] == {"n": 3}
+
+
+def test_the_pacer_spaces_checkpoints_by_their_cost():
+    pacer = checkpoint.Pacer(0.05)
+    assert pacer.due(0.0)  # the first is due at once
+    pacer.spent(10.0, 0.2)  # 0.2 s at a 5% share: the next 4 s later
+    assert not pacer.due(13.9) and pacer.due(14.0)
+    every = checkpoint.Pacer(1.0)
+    every.spent(10.0, 100.0)
+    assert every.due(10.0)
+    with pytest.raises(ValueError, match="share of checkpoints must be > 0, got 0"):
+        checkpoint.Pacer(0)
