@@ -30,17 +30,16 @@ import subprocess
 import sys
 import time
 
-from soldier_deap import scores
-from soldier_deap.arena import DEFAULT_MAP, get_arena, shipped_maps
+from soldier_deap.arena import DEFAULT_MAP, shipped_maps
 from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes
 from soldier_deap.atomic import write_json
-from soldier_deap.cli import DEFAULT_TEST_BATTLES, test_behaviour
+from soldier_deap.cli import DEFAULT_TEST_BATTLES
 from soldier_deap.evolution import parallel
 from soldier_deap.evolution.checkpoint import CheckpointError, read_checkpoint
 from soldier_deap.evolution.presets import PRESETS
 from soldier_deap.evolution.run import add_cgp_arguments, add_run_arguments, run
-from soldier_deap.programs.files import BehaviourFileError, load_behaviour
 from soldier_deap.reproduce import techniques
+from soldier_deap.reproduce.maps import test_on_maps
 from soldier_deap.reproduce.report import write_report
 from soldier_deap.reproduce.techniques import TECHNIQUES, read_json
 
@@ -183,34 +182,18 @@ def ensure_run(name, number, args, command):
 
 def generalize(folder, record, args):
     """Test the run's champion on every map of ``--maps`` but the training map."""
-    path = os.path.join(folder, "generalization.json")
-    data = read_json(path) or {}
-    if (data.get("test_seed"), data.get("battles")) != (args.test_seed, args.test_battles):
-        data = {"test_seed": args.test_seed, "battles": args.test_battles, "maps": {}}
-    todo = [m for m in args.maps if m != record["map"] and m not in data["maps"]]
-    if not todo:
-        return False
-    best = os.path.join(folder, "best.txt")
-    behaviour = load_behaviour(best)
-    record["test_seed"] = args.test_seed
-    for map_name in todo:
-        started = time.monotonic()
-        try:
-            tally = test_behaviour(behaviour, get_arena(map_name), args.test_battles,
-                                   args.test_seed, "fast", bar=False)  # fmt: skip
-            entry = {"applicable": True, "test": scores.summary(tally)}
-            shown = f"success {tally.wins / tally.n:.1%}"
-        except BehaviourFileError as error:
-            reason = str(error).removeprefix(f"{best}: ")
-            entry = {"applicable": False, "reason": f"not applicable: {reason}"}
-            shown = "not applicable"
-        entry["seconds"] = time.monotonic() - started
+
+    def shown(name, entry):
+        record["test_seed"] = args.test_seed
         spent = record.get("generalization_seconds", 0.0)  # absent in older records
         record["generalization_seconds"] = spent + entry["seconds"]
-        data["maps"][map_name] = entry
-        write_json(path, data)
-        print(f"   {record['technique']} run {record['run']} on {map_name}: {shown}", flush=True)
-    return True
+        result = (f"success {entry['test']['success']['rate']:.1%}" if entry["applicable"]
+                  else "not applicable")  # fmt: skip
+        print(f"   {record['technique']} run {record['run']} on {name}: {result}", flush=True)
+
+    maps = [m for m in args.maps if m != record["map"]]
+    _, tested = test_on_maps(folder, maps, args.test_battles, args.test_seed, shown)
+    return bool(tested)
 
 
 def reproduce(args, command=""):

@@ -21,16 +21,14 @@ import shlex
 import sys
 import time
 
-from soldier_deap import scores
-from soldier_deap.arena import get_arena, shipped_maps
+from soldier_deap.arena import shipped_maps
 from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes
 from soldier_deap.atomic import write_json
-from soldier_deap.cli import test_behaviour
 from soldier_deap.evolution import parallel
 from soldier_deap.evolution.checkpoint import CheckpointError
 from soldier_deap.evolution.run import add_run_arguments, run
-from soldier_deap.programs.files import BehaviourFileError, load_behaviour
 from soldier_deap.reproduce import study, techniques
+from soldier_deap.reproduce.maps import FILE, test_on_maps
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -120,22 +118,9 @@ def ensure_run(name, seed, args, command):
 def generalize(name, seed, args):
     """Test the run's champion on every shipped map (``generalization.json``); return it."""
     folder = study.run_folder(args.out, name, seed)
-    path = os.path.join(folder, "generalization.json")
-    data = techniques.read_json(path) or {}
-    if data.get("battles") != args.test_battles:
-        data = {"battles": args.test_battles, "test_seed": 0, "maps": {}}
-    todo = [m for m in shipped_maps() if m not in data["maps"]]
-    if not todo or not os.path.exists(os.path.join(folder, "test.json")):
-        return data
-    behaviour = load_behaviour(os.path.join(folder, "best.txt"))
-    for map_name in todo:
-        try:
-            t = test_behaviour(behaviour, get_arena(map_name), args.test_battles, 0, bar=False)
-            data["maps"][map_name] = {"applicable": True, "test": scores.summary(t)}
-        except BehaviourFileError as error:
-            data["maps"][map_name] = {"applicable": False, "reason": str(error)}
-        write_json(path, data)
-    return data
+    if not os.path.exists(os.path.join(folder, "test.json")):
+        return techniques.read_json(os.path.join(folder, FILE)) or {}
+    return test_on_maps(folder, shipped_maps(), args.test_battles, 0)[0]
 
 
 def budget_text(args):

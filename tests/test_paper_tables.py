@@ -1,4 +1,3 @@
-import importlib.util
 import json
 import math
 import os
@@ -9,20 +8,12 @@ import pytest
 
 from soldier_deap.reproduce import stats, techniques
 from soldier_deap.reproduce.techniques import TECHNIQUES
+from tests.scripts import load_experiment
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 NAMES = ["plain-points", "stack", "cgp-rooms"]
 
 
-def load_script():
-    path = os.path.join(ROOT, "experiments", "paper_tables.py")
-    spec = importlib.util.spec_from_file_location("paper_tables", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-paper_tables = load_script()
+paper_tables = load_experiment("paper_tables")
 
 
 def tiny(tmp_path, *extra):

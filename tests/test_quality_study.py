@@ -1,25 +1,13 @@
 """The quality study harness: runs, resumes, and a report that agrees with its runs."""
 
-import importlib.util
 import json
-import os
 
 import numpy as np
 
 from soldier_deap.reproduce import stats, study
+from tests.scripts import load_experiment
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
-
-def load_script():
-    path = os.path.join(ROOT, "experiments", "quality.py")
-    spec = importlib.util.spec_from_file_location("quality", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-quality = load_script()
+quality = load_experiment("quality")
 
 
 def tiny(tmp_path):
