@@ -25,57 +25,9 @@ from soldier_deap.atomic import dumps, from_strict_json, os_error_message, read_
 from soldier_deap.evolution.parallel import WorkerLost
 from soldier_deap.programs.files import BehaviourFileError, example_names, load_behaviour
 from soldier_deap.programs.parse import ProgramSyntaxError
-from soldier_deap.records import Outcomes
-from soldier_deap.rules import DEFAULT_RULES
+from soldier_deap.review.testing import test_behaviour
 
 DEFAULT_TEST_BATTLES = 400_000
-
-
-def test_behaviour(behaviour, arena, battles, seed, engine="fast", rules=DEFAULT_RULES, bar=True):
-    """Play ``battles`` test battles of ``behaviour`` and return their ``scores.Tally``."""
-    first = rng.TEST_FIRST_BATTLE
-    pset = behaviour.pset(rules)
-    trees, selector = behaviour.for_arena(arena, rules)
-    if engine == "reference":
-        from soldier_deap.engine.reference import play_reference
-
-        indices = range(first, first + battles)
-        if bar:
-            indices = _progress(indices, battles)
-        records = play_reference(trees, pset, arena, rules, seed, indices, selector)
-        return scores.Tally.from_outcomes(Outcomes.from_records(records), rules)
-    from soldier_deap.engine.play import tally
-
-    progress = None
-    if bar:
-        from tqdm import tqdm
-
-        progress_bar = tqdm(total=battles, unit="battle", unit_scale=True, file=sys.stderr)
-
-        def progress(done):
-            progress_bar.update(done)
-
-    try:
-        return tally(
-            trees,
-            arena,
-            rules,
-            seed,
-            battles,
-            pset=pset,
-            selector=selector,
-            first_battle=first,
-            progress=progress,
-        )
-    finally:
-        if bar:
-            progress_bar.close()
-
-
-def _progress(iterable, total):
-    from tqdm import tqdm
-
-    return tqdm(iterable, total=total, unit="battle", unit_scale=True, file=sys.stderr)
 
 
 def _cmd_test(args):

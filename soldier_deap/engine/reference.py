@@ -1,7 +1,7 @@
 """The reference engine: one battle at a time, in plain Python (RULES sections 4-6, 11).
 
 This module is the readable statement of the battle. Programs are DEAP trees
-compiled by ``gp.compile`` into closures (:mod:`soldier_deap.engine.closures`);
+compiled by ``gp.compile`` into closures (:mod:`soldier_deap.programs.closures`);
 the arena's look-up tables answer every question of sight and paths. The fast
 engine must agree with this one battle by battle, so the order of random draws
 is part of the rules here (``docs/engine.md``):
@@ -16,7 +16,7 @@ is part of the rules here (``docs/engine.md``):
 from deap import gp
 
 from soldier_deap import codes
-from soldier_deap.engine.closures import ActionTaken
+from soldier_deap.programs.closures import ActionTaken
 from soldier_deap.records import BattleRecord
 from soldier_deap.rng import BattleStream
 from soldier_deap.rules import DEFAULT_RULES

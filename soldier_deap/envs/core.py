@@ -20,8 +20,8 @@ import numpy as np
 
 from soldier_deap import codes
 from soldier_deap.arena import Arena, get_arena
-from soldier_deap.engine.closures import ActionTaken
 from soldier_deap.engine.reference import Battle
+from soldier_deap.programs.closures import ActionTaken
 from soldier_deap.records import Outcomes
 from soldier_deap.rules import DEFAULT_RULES
 from soldier_deap.scores import POINT_UNITS, battle_point_units

@@ -26,7 +26,7 @@ from functools import cache
 
 from deap import gp
 
-from soldier_deap.engine import closures as c
+from soldier_deap.programs import closures as c
 from soldier_deap.rules import DEFAULT_RULES
 
 # -- the types ---------------------------------------------------------------

@@ -14,6 +14,7 @@ from soldier_deap.arena import get_arena
 from soldier_deap.atomic import write_json
 from soldier_deap.programs.files import BehaviourFileError, load_behaviour
 from soldier_deap.reproduce.techniques import read_json
+from soldier_deap.review.testing import test_behaviour
 
 FILE = "generalization.json"
 """The name of the file, in a run's folder."""
@@ -38,8 +39,6 @@ def test_on_maps(folder, maps, battles, test_seed, on_map=None):
         "maps": {name: {"applicable", "test" | "reason", "seconds"}}}``, and
         the names of the maps tested by this call.
     """
-    from soldier_deap.cli import test_behaviour  # the command line's test, run here too
-
     path = os.path.join(folder, FILE)
     data = read_json(path) or {}
     if (data.get("test_seed"), data.get("battles")) != (test_seed, battles):

@@ -18,8 +18,8 @@ from deap import gp
 from soldier_deap import codes
 from soldier_deap.arena import load_map, parse_map
 from soldier_deap.arena.tables import Arena, build_tables, table_key
-from soldier_deap.engine.closures import ActionTaken
 from soldier_deap.engine.reference import Battle
+from soldier_deap.programs.closures import ActionTaken
 from soldier_deap.programs.parse import parse_program
 from soldier_deap.programs.sets import get_pset
 from soldier_deap.rules import DEFAULT_RULES, Rules

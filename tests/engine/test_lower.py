@@ -5,11 +5,10 @@ import pytest
 from deap import gp
 
 from soldier_deap.arena import get_arena
-from soldier_deap.engine import closures
 from soldier_deap.engine import lower as L
 from soldier_deap.engine import play as fast
 from soldier_deap.engine.reference import Battle
-from soldier_deap.programs import sets
+from soldier_deap.programs import closures, sets
 from soldier_deap.rules import DEFAULT_RULES
 from tests.engine.test_agreement import EXAMPLE, HAND_TREES, parse, size
 
