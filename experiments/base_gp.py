@@ -10,8 +10,9 @@ import os
 from soldier_deap.argtypes import OneLineParser
 from soldier_deap.cli import report_errors
 from soldier_deap.evolution.folders import add_folder_arguments
+from soldier_deap.evolution.options import add_run_arguments
 from soldier_deap.evolution.parallel import exit_status
-from soldier_deap.evolution.run import add_run_arguments, run
+from soldier_deap.evolution.run import run
 
 
 def main(argv=None):

@@ -36,8 +36,9 @@ from soldier_deap.atomic import write_json
 from soldier_deap.cli import DEFAULT_TEST_BATTLES
 from soldier_deap.evolution import parallel
 from soldier_deap.evolution.checkpoint import CheckpointError, read_checkpoint
+from soldier_deap.evolution.options import add_cgp_arguments, add_run_arguments
 from soldier_deap.evolution.presets import PRESETS
-from soldier_deap.evolution.run import add_cgp_arguments, add_run_arguments, run
+from soldier_deap.evolution.run import run
 from soldier_deap.reproduce import techniques
 from soldier_deap.reproduce.maps import test_on_maps
 from soldier_deap.reproduce.report import write_report

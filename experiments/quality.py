@@ -26,7 +26,8 @@ from soldier_deap.argtypes import non_negative_int, positive_int, positive_minut
 from soldier_deap.atomic import write_json
 from soldier_deap.evolution import parallel
 from soldier_deap.evolution.checkpoint import CheckpointError
-from soldier_deap.evolution.run import add_run_arguments, run
+from soldier_deap.evolution.options import add_run_arguments
+from soldier_deap.evolution.run import run
 from soldier_deap.reproduce import study, techniques
 from soldier_deap.reproduce.maps import FILE, test_on_maps
 

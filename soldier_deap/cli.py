@@ -317,7 +317,7 @@ def build_parser():
     evolve = sub.add_parser(
         "evolve", help="evolve a behaviour (GP), test its best soldier, plot the run"
     )
-    from soldier_deap.evolution.run import add_run_arguments
+    from soldier_deap.evolution.options import add_run_arguments
 
     add_run_arguments(evolve)
     from soldier_deap.evolution.folders import add_folder_arguments

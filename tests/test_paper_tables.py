@@ -161,8 +161,8 @@ def test_a_second_invocation_runs_nothing_and_an_unfinished_run_resumes(pipeline
 
 
 def test_each_technique_parses_as_its_experiment_script():
+    from soldier_deap.evolution.options import resolve_preset
     from soldier_deap.evolution.presets import PRESETS
-    from soldier_deap.evolution.run import resolve_preset
 
     for name, technique in TECHNIQUES.items():
         args = resolve_preset(

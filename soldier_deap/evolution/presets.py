@@ -1,6 +1,6 @@
 """Named sets of run settings: the paper's, and the project's default.
 
-A preset is a dict of ``argparse`` destinations (as :func:`.run.add_run_arguments`
+A preset is a dict of ``argparse`` destinations (as :func:`.options.add_run_arguments`
 names them) to values; :func:`apply_preset` makes them the parser's defaults,
 so an option given on the command line still wins over its preset.
 

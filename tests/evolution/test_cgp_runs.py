@@ -172,7 +172,8 @@ class _StopAfter:
 def warm_run(tmp_path, out, generations=6, resume=None, share="0.5", stop_after=None):
     import argparse
 
-    from soldier_deap.evolution.run import add_cgp_arguments, add_run_arguments, run
+    from soldier_deap.evolution.options import add_cgp_arguments, add_run_arguments
+    from soldier_deap.evolution.run import run
 
     argv = ["--population", "16", "--battles", "8", "--seed", "6", "--out", str(tmp_path / out)]
     argv += ["--generations", str(generations), "--test-battles", "0"]

@@ -4,7 +4,7 @@ import subprocess
 import sys
 
 from soldier_deap import __version__
-from soldier_deap.evolution.run import _progress_line, fitness_text, what_next
+from soldier_deap.evolution.progress import fitness_text, progress_line, what_next
 
 
 def test_fitness_names_its_stage():
@@ -14,17 +14,17 @@ def test_fitness_names_its_stage():
     assert fitness_text("points", (12.5,)) == "12.5"
 
 
-def test_a_progress_line_counts_generations_and_estimates_the_rest():
+def test_aprogress_line_counts_generations_and_estimates_the_rest():
     record = {
         "gen": 2,
         "seconds": 1.25,
         "best": {"fitness": [1.0, 0.4], "success": 0.0, "perfect": 0.0, "found": 0.4,
                  "killed": 0.1, "size": 30},
     }  # fmt: skip
-    line = _progress_line(record, "staged", 10, 600.0)
+    line = progress_line(record, "staged", 10, 600.0)
     assert line.startswith("gen    3 of 10  best stage 1 (find) 0.4  ")
     assert line.endswith("1.2 s  ~10 min left")
-    assert "~" not in _progress_line(record, "staged")
+    assert "~" not in progress_line(record, "staged")
 
 
 def test_a_finished_run_says_where_its_files_are_and_what_to_run():

@@ -19,7 +19,7 @@ from soldier_deap.evolution.algorithms import (
 )
 from soldier_deap.evolution.checkpoint import load_checkpoint, save_checkpoint
 from soldier_deap.evolution.evaluate import evaluate_population, tallies_of
-from soldier_deap.evolution.run import add_run_arguments, resolve_preset
+from soldier_deap.evolution.options import add_run_arguments, resolve_preset
 from soldier_deap.evolution.selection import SELECTIONS, register_selection, selLexicase
 from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
 

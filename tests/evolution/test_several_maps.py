@@ -6,7 +6,7 @@ from soldier_deap.arena import get_arena
 from soldier_deap.engine.play import tally
 from soldier_deap.evolution.algorithms import new_state
 from soldier_deap.evolution.evaluate import EvalSpec, map_shares, tallies_of
-from soldier_deap.evolution.run import map_names
+from soldier_deap.evolution.options import map_names
 from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
 from soldier_deap.rules import DEFAULT_RULES
 

@@ -1,0 +1,289 @@
+"""The options of a GP run: ``argparse`` in, the run's configuration out.
+
+:func:`add_run_arguments` and :func:`add_cgp_arguments` define the command
+line of ``soldier-deap evolve`` and ``experiments/*.py``; :func:`resolve_preset`
+fills what the command line left open from ``--preset``; :func:`run_config`
+turns the parsed options into a :class:`~.toolbox.GPConfig` or
+:class:`~.cgp.CGPConfig`, and :func:`run_meta` into the description a
+checkpoint keeps (a resume must match it).
+"""
+
+import argparse
+
+from soldier_deap import scores
+from soldier_deap.arena import DEFAULT_MAP
+from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes, share
+from soldier_deap.evolution import presets, selection
+from soldier_deap.evolution.cgp import CGPConfig
+from soldier_deap.evolution.toolbox import GPConfig
+from soldier_deap.rules import DEFAULT_RULES
+
+
+def add_run_arguments(parser, set_name="stack", fitness=None):
+    """Add the options of a GP run to an ``argparse`` parser.
+
+    The search settings (``--fitness``, ``--selection``, ``--tournament``,
+    ``--battles``, ``--islands``, ``--retest``) default to ``None`` and are
+    filled from ``--preset`` by :func:`resolve_preset` (``fitness``, when given,
+    is the script's own default and wins over the preset's).
+    """
+    parser.add_argument(
+        "--set",
+        dest="set_name",
+        default=set_name,
+        choices=("plain", "stack", "typed"),
+        help=f"primitive set (default {set_name})",
+    )
+    parser.add_argument(
+        "--preset",
+        default=presets.DEFAULT_PRESET,
+        choices=sorted(presets.PRESETS),
+        help="search settings: 'paper' as the paper writes them, 'strong' the study's best"
+        f" (docs/quality.md); options given here win (default {presets.DEFAULT_PRESET})",
+    )
+    parser.add_argument(
+        "--fitness", default=fitness, choices=sorted(scores.FITNESSES), help="(from --preset)"
+    )
+    parser.add_argument(
+        "--selection",
+        default=None,
+        choices=selection.SELECTIONS,
+        help="parent selection (from --preset): tournament, double tournament (bloat"
+        " control) or lexicase over the generation's battles",
+    )
+    parser.add_argument(
+        "--tournament", type=positive_int, default=None, help="tournament size (from --preset)"
+    )
+    parser.add_argument(
+        "--islands", type=positive_int, default=None, help="demes with ring migration"
+    )
+    parser.add_argument(
+        "--migrate-every", type=positive_int, default=10, metavar="G", help="with --islands"
+    )
+    parser.add_argument(
+        "--retest",
+        type=non_negative_int,
+        default=None,
+        metavar="B",
+        help="play the 10 best of each generation on B more battles (from --preset)",
+    )
+    parser.add_argument(
+        "--population", type=positive_int, default=None, help="(from --preset: paper 2000)"
+    )
+    parser.add_argument(
+        "--generations", type=positive_int, default=1000, help="most generations (default 1000)"
+    )
+    parser.add_argument(
+        "--minutes", type=positive_minutes, default=None, help="stop after this long"
+    )
+    parser.add_argument(
+        "--seed", type=non_negative_int, default=0, help="fixes the whole run (default 0)"
+    )
+    parser.add_argument(
+        "--map",
+        default=DEFAULT_MAP,
+        help="shipped map name or map file; several, separated by commas, spread the"
+        " battles of every evaluation evenly over them (the final test is on the first)",
+    )
+    parser.add_argument(
+        "--out", default=None, help="output folder (default: a new runs/SET-FITNESS-SEED[-N])"
+    )
+    parser.add_argument(
+        "--battles", type=positive_int, default=None, help="battles per evaluation (from --preset)"
+    )
+    parser.add_argument(
+        "--elites",
+        type=non_negative_int,
+        default=1,
+        help="best of the hall of fame copied into each new population (default 1)",
+    )
+    parser.add_argument(
+        "--checkpoint-every",
+        type=positive_int,
+        default=1,
+        metavar="K",
+        help="a checkpoint after every K generations at most (default 1)",
+    )
+    parser.add_argument(
+        "--checkpoint-share",
+        type=share,
+        default=0.05,
+        metavar="F",
+        help="checkpoints take at most this share of the run's time; 1: every K generations"
+        " (default 0.05)",
+    )
+    parser.add_argument("--resume", default=None, metavar="FILE", help="continue a checkpoint")
+    parser.add_argument("--workers", type=positive_int, default=1, help="processes without SCOOP")
+    parser.add_argument(
+        "--validation-battles",
+        type=non_negative_int,
+        default=5000,
+        help="pick the champion among the hall of fame on N battles (0: its top)",
+    )
+    parser.add_argument(
+        "--test-battles",
+        type=non_negative_int,
+        default=400_000,
+        help="battles of the champion's final test (default 400000; 0: none)",
+    )
+    parser.add_argument(
+        "--test-seed",
+        type=non_negative_int,
+        default=0,
+        help="seed of the final test (its battles are never training battles)",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    return parser
+
+
+def _budget(text):
+    try:
+        fixed, patience, most = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected three integers FIXED,PATIENCE,MAX, got {text!r}"
+        ) from None
+    if min(fixed, patience, most) < 0:
+        raise argparse.ArgumentTypeError(f"generation counts must be >= 0, got {text!r}")
+    return fixed, patience, most
+
+
+def _share(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1), got {text!r}") from None
+    if not 0.0 <= value < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1), got {text!r}")
+    return value
+
+
+def add_cgp_arguments(parser, context="rooms", evolve_contexts=False):
+    """Add the options of a contextual GP run to an ``argparse`` parser."""
+    parser.add_argument(
+        "--context", default=context, choices=("rooms", "stages", "nearest xy", "nearest generic")
+    )
+    parser.add_argument("--genes", type=positive_int, default=2, help="first genes (nearest)")
+    parser.add_argument("--max-genes", type=positive_int, default=8)
+    parser.add_argument(
+        "--gene-start",
+        choices=("random", "same"),
+        default=CGPConfig.gene_start,
+        help="new individuals: a random tree per gene, or one tree copied into every gene",
+    )
+    parser.add_argument(
+        "--evolve-contexts", action=argparse.BooleanOptionalAction, default=evolve_contexts
+    )
+    parser.add_argument(
+        "--warm-share",
+        type=_share,
+        default=CGPConfig.warm_share,
+        metavar="S",
+        help="share of the budget spent with genes tied to one tree (plain GP) before they"
+        f" untie (default {CGPConfig.warm_share}; 0: contextual from the start)",
+    )
+    parser.add_argument("--specialize-every", type=non_negative_int, default=25, metavar="G")
+    parser.add_argument("--refine-every", type=non_negative_int, default=25, metavar="G")
+    parser.add_argument(
+        "--specialize-start",
+        choices=("random", "mutants"),
+        default=None,
+        help="specialization's candidates: random trees (the paper) or mutants of the gene"
+        " that holds their context (from --preset)",
+    )
+    parser.add_argument(
+        "--specialize-budget",
+        type=_budget,
+        default=(100, 200, 400),
+        metavar="FIXED,PATIENCE,MAX",
+        help="specialization: generations with fixed contexts, patience, most generations",
+    )
+    return parser
+
+
+def map_names(text):
+    """The maps of ``--map``: one name or file, or several separated by commas.
+
+    Raises:
+        ValueError: For an empty name (``"paper,"``) or the same map twice.
+    """
+    names = [name.strip() for name in str(text).split(",")]
+    if any(not name for name in names):
+        raise ValueError(f"--map {text!r}: an empty map name")
+    if len(set(names)) != len(names):
+        raise ValueError(f"--map {text!r}: a map named twice")
+    return names
+
+
+def resolve_preset(args):
+    """Fill the search settings of ``args`` left at ``None`` from ``args.preset``."""
+    preset = presets.PRESETS[getattr(args, "preset", None) or presets.DEFAULT_PRESET]
+    for name, value in preset.items():
+        if getattr(args, name, None) is None:
+            setattr(args, name, value)
+    return args
+
+
+def run_config(args):
+    """The :class:`GPConfig` (or :class:`CGPConfig`, with ``--context``) of parsed ``args``."""
+    resolve_preset(args)
+    gp_config = GPConfig(
+        set_name=args.set_name,
+        fitness=args.fitness,
+        battles=args.battles,
+        selection=args.selection,
+        tournament=args.tournament,
+        islands=args.islands,
+        migrate_every=args.migrate_every,
+        retest=args.retest,
+    )
+    if getattr(args, "context", None) is None:
+        return gp_config
+    return CGPConfig(
+        gp=gp_config,
+        context=args.context,
+        genes=args.genes,
+        max_genes=args.max_genes,
+        gene_start=args.gene_start,
+        warm_share=args.warm_share,
+        evolve_contexts=args.evolve_contexts,
+        specialize_every=args.specialize_every,
+        specialize_options=(
+            *zip(
+                ("fixed_generations", "patience", "max_generations"),
+                args.specialize_budget,
+                strict=True,
+            ),
+            ("start", args.specialize_start),
+        ),
+        refine_every=args.refine_every,
+    )
+
+
+def run_meta(args, config):
+    """What a checkpoint records of a run's settings (JSON-ready); a resume must match it."""
+    extra = {}
+    if isinstance(config, CGPConfig):
+        extra = {
+            "context": config.context,
+            "evolve_contexts": config.evolve_contexts,
+            "gene_start": config.gene_start,
+            "warm_share": config.warm_share,
+            "specialize_start": dict(config.specialize_options).get("start"),
+        }
+    return {
+        **extra,
+        "set": config.set_name,
+        "fitness": config.fitness,
+        "map": args.map,
+        "seed": args.seed,
+        "population": args.population,
+        "battles": args.battles,
+        "selection": args.selection,
+        "tournament": args.tournament,
+        "islands": args.islands,
+        "migrate_every": args.migrate_every,
+        "retest": args.retest,
+        "elites": args.elites,
+        "rules": DEFAULT_RULES.to_dict(),
+    }
