@@ -5,7 +5,7 @@ Each configuration of ``soldier_deap.reproduce.study.CONFIGS`` (or
 ``OUT/CONFIG/seed-S``, as ``experiments/stack_gp.py`` with the
 configuration's options and the budget (``--population``, ``--generations``
 and/or ``--minutes``); every champion is tested on ``--test-battles``
-battles; then ``--report`` (default ``docs/quality.md``) is written from the
+battles; then ``--report`` (default ``OUT/report.md``) is written from the
 run folders with medians, ranges, trapped runs and the comparison with
 ``--reference``.
 
@@ -31,8 +31,6 @@ from soldier_deap.evolution.run import run
 from soldier_deap.reproduce import study, techniques
 from soldier_deap.reproduce.maps import FILE, test_on_maps
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
 
 def parse_args(argv=None):
     """Parse the study's command line."""
@@ -55,12 +53,14 @@ def parse_args(argv=None):
     parser.add_argument("--test-battles", type=positive_int, default=400_000)
     parser.add_argument("--reference", default="paper", help="configuration compared with")
     parser.add_argument("--out", default=os.path.join("runs", "quality"))
-    parser.add_argument("--report", default=os.path.join(ROOT, "docs", "quality.md"))
+    parser.add_argument("--report", default=None, help="the report (default OUT/report.md)")
     parser.add_argument("--report-only", action="store_true", help="write the report only")
     parser.add_argument("--workers", type=positive_int, default=1, help="processes per run")
     parser.add_argument("--quiet", action="store_true", help="no line per generation")
     args = parser.parse_args(argv)
     args.configs = args.configs or list(study.CONFIGS)
+    # never docs/quality.md, the study's hand-written page
+    args.report = args.report or os.path.join(args.out, "report.md")
     return args
 
 
