@@ -10,11 +10,6 @@ from soldier_deap.evolution.parallel import exit_status
 from soldier_deap.evolution.run import main
 
 if __name__ == "__main__":
-    status = main(
-        set_name="stack",
-        description=__doc__,
-        context="stages",
-        evolve_contexts=False,
-    )
+    status = main(technique="cgp-stages", description=__doc__)
     # SCOOP drops the status and prints SystemExit as a traceback: parallel.exit_status
     exit_status(status)

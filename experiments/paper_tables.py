@@ -36,7 +36,7 @@ from soldier_deap.atomic import write_json
 from soldier_deap.cli import DEFAULT_TEST_BATTLES
 from soldier_deap.evolution import parallel
 from soldier_deap.evolution.checkpoint import CheckpointError, read_checkpoint
-from soldier_deap.evolution.options import add_cgp_arguments, add_run_arguments
+from soldier_deap.evolution.options import technique_parser
 from soldier_deap.evolution.presets import PRESETS
 from soldier_deap.evolution.run import run
 from soldier_deap.reproduce import techniques
@@ -84,14 +84,7 @@ def parse_args(argv=None):
 
 def technique_args(name, argv):
     """Parse ``argv`` the way technique ``name``'s experiment script would."""
-    technique = TECHNIQUES[name]
-    parser = argparse.ArgumentParser(prog=technique.script)
-    # a staged technique takes its preset's fitness (the paper's staged, or staged-wins)
-    fitness = None if technique.fitness == "staged" else technique.fitness
-    add_run_arguments(parser, technique.set_name, fitness)
-    if technique.context is not None:
-        add_cgp_arguments(parser, technique.context, technique.evolve_contexts)
-    return parser.parse_args(argv)
+    return technique_parser(name, prog=TECHNIQUES[name].script).parse_args(argv)
 
 
 def _git(*command):

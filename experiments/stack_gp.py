@@ -10,6 +10,6 @@ from soldier_deap.evolution.parallel import exit_status
 from soldier_deap.evolution.run import main
 
 if __name__ == "__main__":
-    status = main(set_name="stack", description=__doc__)
+    status = main(technique="stack", description=__doc__)
     # SCOOP drops the status and prints SystemExit as a traceback: parallel.exit_status
     exit_status(status)

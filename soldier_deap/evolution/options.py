@@ -15,6 +15,7 @@ from soldier_deap.arena import DEFAULT_MAP
 from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes, share
 from soldier_deap.evolution import presets, selection
 from soldier_deap.evolution.cgp import CGPConfig
+from soldier_deap.evolution.techniques import TECHNIQUES, script_fitness
 from soldier_deap.evolution.toolbox import GPConfig
 from soldier_deap.rules import DEFAULT_RULES
 
@@ -287,3 +288,21 @@ def run_meta(args, config):
         "elites": args.elites,
         "rules": DEFAULT_RULES.to_dict(),
     }
+
+
+def technique_parser(name, description=None, prog=None):
+    """The ``argparse`` parser of technique ``name``'s experiment script (:data:`TECHNIQUES`).
+
+    Its set and fitness defaults, and for contextual GP its context options,
+    come from the technique's entry.
+    """
+    if name not in TECHNIQUES:
+        raise ValueError(f"unknown technique {name!r}; known: {', '.join(TECHNIQUES)}")
+    technique = TECHNIQUES[name]
+    parser = argparse.ArgumentParser(
+        prog=prog, description=description or f"Evolve a soldier: {technique.label}."
+    )
+    add_run_arguments(parser, technique.set_name, script_fitness(technique))
+    if technique.context is not None:
+        add_cgp_arguments(parser, technique.context, technique.evolve_contexts)
+    return parser

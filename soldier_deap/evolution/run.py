@@ -8,7 +8,6 @@ battle indices no run trains on) and ``progress.png`` (fitness and the four
 rates over generations).
 """
 
-import argparse
 import os
 import signal
 import sys
@@ -34,11 +33,10 @@ from soldier_deap.evolution.checkpoint import (
 )
 from soldier_deap.evolution.evaluate import choose_champion
 from soldier_deap.evolution.options import (
-    add_cgp_arguments,
-    add_run_arguments,
     map_names,
     run_config,
     run_meta,
+    technique_parser,
 )
 from soldier_deap.evolution.progress import progress_line, what_next
 from soldier_deap.evolution.toolbox import make_toolbox
@@ -286,23 +284,13 @@ def finish(state, toolbox, arena, args, folder, out, interrupted=False):
     return result
 
 
-def main(
-    argv=None,
-    set_name="stack",
-    fitness=None,
-    description=None,
-    context=None,
-    evolve_contexts=False,
-):
-    """Parse the command line and run; returns an exit status.
+def main(argv=None, technique="stack", description=None):
+    """Parse the command line of technique ``technique``'s script and run; returns an exit status.
 
-    With ``context`` (``rooms``, ``stages``, ``nearest xy``, ``nearest generic``)
-    the run is contextual GP, with its options (:func:`add_cgp_arguments`).
+    ``technique`` names an entry of :data:`~.techniques.TECHNIQUES`: its set,
+    and for contextual GP its context kind (:func:`.options.technique_parser`).
     """
-    parser = argparse.ArgumentParser(description=description or "Evolve a soldier behaviour.")
-    add_run_arguments(parser, set_name, fitness)
-    if context is not None:
-        add_cgp_arguments(parser, context, evolve_contexts)
+    parser = technique_parser(technique, description)
     folders.add_folder_arguments(one_line_errors(parser))
     from soldier_deap.cli import report_errors
 
