@@ -256,7 +256,7 @@ def refine_gene(individual, index, toolbox, generation):
             child = toolbox.clone(trees[a])
             if random.random() < config.cxpb:
                 operators.cxSubtree(child, toolbox.clone(trees[b]), toolbox.pset)
-                if len(child) > toolbox.rules.max_nodes or child.height > toolbox.rules.max_height:
+                if not operators.within_limits(child, toolbox.rules):
                     child = toolbox.clone(trees[a])
             else:
                 (child,) = toolbox.mutate_tree(child)

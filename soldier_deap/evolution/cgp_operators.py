@@ -30,13 +30,9 @@ import numpy as np
 
 from soldier_deap import contexts, genes
 from soldier_deap.evolution import operators
+from soldier_deap.evolution.operators import within_limits
 from soldier_deap.programs import sets
 from soldier_deap.rules import DEFAULT_RULES
-
-
-def within_limits(tree, rules=DEFAULT_RULES):
-    """Whether ``tree`` keeps ``rules``' node and height limits (RULES 7)."""
-    return len(tree) <= rules.max_nodes and tree.height <= rules.max_height
 
 
 def nearest_gene(point, donor, spec, rules=DEFAULT_RULES):

@@ -21,6 +21,7 @@ import random
 from deap import gp
 
 from soldier_deap.programs import sets
+from soldier_deap.rules import DEFAULT_RULES
 from soldier_deap.scores import Tally
 
 _IMMUTABLE = (type(None), bool, int, float, str, bytes, Tally)
@@ -206,6 +207,15 @@ def mutParameter(tree, pset):  # noqa: N802
 
 def _is_value(node):
     return node.ret in sets.PARAMETER_TYPES or node.name == sets.CONSTANT
+
+
+def within_limits(tree, rules=DEFAULT_RULES):
+    """Whether ``tree`` keeps ``rules``' node and height limits (RULES 7): the one check.
+
+    :func:`limit` makes the same test on variation's children, with the height
+    it already knows.
+    """
+    return len(tree) <= rules.max_nodes and tree.height <= rules.max_height
 
 
 def limit(rules):

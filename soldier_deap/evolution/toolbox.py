@@ -150,5 +150,5 @@ def _gen_repaired(pset, min_, max_):
     rules = pset.rules
     while True:
         tree = sets.repair(gp.PrimitiveTree(gp.genHalfAndHalf(pset, min_, max_)), pset)
-        if len(tree) <= rules.max_nodes and tree.height <= rules.max_height:
+        if operators.within_limits(tree, rules):
             return tree

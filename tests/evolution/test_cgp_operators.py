@@ -6,6 +6,7 @@ import pytest
 from soldier_deap import contexts
 from soldier_deap.arena import get_arena
 from soldier_deap.evolution import cgp_operators as cgp
+from soldier_deap.evolution import operators
 from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
 from soldier_deap.genes import ContextSpec, Gene
 from soldier_deap.programs import sets
@@ -232,7 +233,7 @@ def test_toolbox_mutation_keeps_the_size_limits():
     ind = Individual(cgp.genesFromRandom(3, toolbox.pset, XY, 2, 4, rules=rules))
     for _ in range(50):
         cgp.mutGenes(ind, toolbox.mutate, XY, True, several=0.5, context_chance=0.3, rules=rules)
-        assert all(cgp.within_limits(g.tree, rules) for g in ind)
+        assert all(operators.within_limits(g.tree, rules) for g in ind)
 
 
 def test_random_genes_of_each_kind():
@@ -242,7 +243,7 @@ def test_random_genes_of_each_kind():
     assert len(nearest) == 3
     for gene in nearest:
         assert all(lo <= v <= hi for v, lo, hi in zip(gene.point, low, high, strict=True))
-        assert gene.tree[0].name == "RETURN" and cgp.within_limits(gene.tree)
+        assert gene.tree[0].name == "RETURN" and operators.within_limits(gene.tree)
     assert [g.point for g in cgp.genesFromRandom(None, PSET, STAGES)] == [None] * 5
     assert len(cgp.genesFromRandom(None, PSET, ContextSpec("rooms"), arena=get_arena("paper"))) == 4
     with pytest.raises(ValueError, match="5 genes"):
