@@ -23,7 +23,12 @@ from soldier_deap.argtypes import (
 from soldier_deap.argtypes import seed as seed_type
 from soldier_deap.atomic import dumps, from_strict_json, os_error_message, read_input
 from soldier_deap.evolution.parallel import WorkerLost
-from soldier_deap.programs.files import BehaviourFileError, example_names, load_behaviour
+from soldier_deap.programs.files import (
+    BehaviourFileError,
+    behaviour_text,
+    example_names,
+    load_behaviour,
+)
 from soldier_deap.programs.parse import ProgramSyntaxError
 from soldier_deap.review.testing import test_behaviour
 
@@ -86,7 +91,7 @@ def _cmd_show(args):
         )  # fmt: skip
         counts = counts if isinstance(counts, list) else [counts]
     if not (args.listing or args.introns or args.tree or args.simplify):
-        print(format_behaviour_text(behaviour), end="")
+        print(behaviour_text(behaviour), end="")
         return 0
     if args.listing:
         from soldier_deap.review.listing import behaviour_listing
@@ -146,18 +151,6 @@ def _read_run_log(path):
     return entries
 
 
-def format_behaviour_text(behaviour):
-    """The behaviour file text of a loaded behaviour (one program or its genes)."""
-    from soldier_deap.programs.files import format_behaviour, format_genes
-
-    if behaviour.context is None:
-        return format_behaviour(behaviour.tree, behaviour.set_name, behaviour.comments)
-    labels = None if behaviour.context.has_points else behaviour.contexts_
-    return format_genes(
-        behaviour.genes, behaviour.set_name, behaviour.context, labels, behaviour.comments
-    )
-
-
 def _show_introns(args, behaviour, counts):
     from soldier_deap.programs.files import Behaviour, save_behaviour
     from soldier_deap.review.introns import intron_report, simplify
@@ -189,7 +182,7 @@ def _show_introns(args, behaviour, counts):
             behaviour.comments + [f"simplified: never-evaluated nodes over {args.battles} battles"],
             behaviour.context, behaviour.contexts_,
         )  # fmt: skip
-        save_behaviour(args.simplify, None, lean.set_name, text=format_behaviour_text(lean))
+        save_behaviour(args.simplify, None, lean.set_name, text=behaviour_text(lean))
         print(f"simplified behaviour written to {args.simplify}")
 
 

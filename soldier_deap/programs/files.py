@@ -270,6 +270,19 @@ def format_genes(genes, set_name, context, labels=None, comments=()):
     return "\n".join(lines) + "\n"
 
 
+def behaviour_text(behaviour, comments=True):
+    """The behaviour-file text of a loaded :class:`Behaviour`: one program, or its genes.
+
+    ``comments=False`` leaves its comment lines out. Loading the text gives the
+    same behaviour back.
+    """
+    kept = behaviour.comments if comments else ()
+    if behaviour.context is None:
+        return format_behaviour(behaviour.tree, behaviour.set_name, kept)
+    labels = None if behaviour.context.has_points else behaviour.contexts_
+    return format_genes(behaviour.genes, behaviour.set_name, behaviour.context, labels, kept)
+
+
 def save_behaviour(path, tree, set_name, comments=(), text=None):
     """Write a behaviour file atomically (temporary file, then rename).
 

@@ -29,8 +29,8 @@ from soldier_deap.atomic import (
 from soldier_deap.engine.reference import Battle, compile_program
 from soldier_deap.programs.files import (
     Behaviour,
+    behaviour_text,
     format_behaviour,
-    format_genes,
     parse_behaviour,
 )
 from soldier_deap.records import BattleRecord
@@ -47,14 +47,6 @@ PICKS = {
 }
 """The battles :func:`find_battle` can look for, and their test (on ``Outcomes`` arrays
 or on one :class:`~soldier_deap.records.BattleRecord`)."""
-
-
-def behaviour_text(behaviour):
-    """Return the behaviour-file text of a :class:`Behaviour` (comments left out)."""
-    if behaviour.context is None:
-        return format_behaviour(behaviour.tree, behaviour.set_name)
-    labels = None if behaviour.context.has_points else behaviour.contexts_
-    return format_genes(behaviour.genes, behaviour.set_name, behaviour.context, labels)
 
 
 def _gene_table(behaviour, trees, arena):
@@ -102,7 +94,7 @@ def battle_log(
         behaviour = behaviour_or_trees
         pset = behaviour.pset(rules)
         trees, selector = behaviour.for_arena(arena, rules)
-        text = behaviour_text(behaviour)
+        text = behaviour_text(behaviour, comments=False)
     else:
         trees = behaviour_or_trees
         trees = [trees] if isinstance(trees, gp.PrimitiveTree) else list(trees)

@@ -7,6 +7,7 @@ from soldier_deap.genes import ContextSpec, Gene
 from soldier_deap.programs import sets
 from soldier_deap.programs.files import (
     BehaviourFileError,
+    behaviour_text,
     example_names,
     format_behaviour,
     format_genes,
@@ -169,3 +170,25 @@ def test_a_behaviour_path_that_is_not_a_regular_file_is_refused_at_once(kind, tm
     what = "is a folder" if kind == "folder" else "not a regular file"
     with pytest.raises(BehaviourFileError, match=f"^{path}: {what}"):
         load_behaviour(path)
+
+
+def test_a_loaded_behaviour_is_written_back_as_it_was_read():
+    rooms = "# two rooms\n# context: rooms\n" + f"gene A: {SHOOT}\ngene B: {TURN}\n"
+    nearest = format_genes(
+        [Gene([4.0, 6.5], parse_program(SHOOT, sets.get_pset("stack")))],
+        "stack",
+        ContextSpec("nearest", "xy"),
+        comments=["one point"],
+    )
+    loaded = [load_behaviour(name) for name in example_names()]
+    loaded += [parse_behaviour(rooms), parse_behaviour(nearest)]
+    for behaviour in loaded:
+        again = parse_behaviour(behaviour_text(behaviour))
+        assert (again.set_name, again.comments, again.context, again.contexts_) == (
+            behaviour.set_name,
+            behaviour.comments,
+            behaviour.context,
+            behaviour.contexts_,
+        )
+        assert [str(t) for t in again.trees] == [str(t) for t in behaviour.trees]
+        assert parse_behaviour(behaviour_text(behaviour, comments=False)).comments == []
