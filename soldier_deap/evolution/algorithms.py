@@ -106,12 +106,22 @@ def best_rates(individual):
     }
 
 
-def vary(population, toolbox, n, cxpb, mutpb):
-    """Return ``n`` new individuals bred from ``population`` by tournament selection.
+def invalidate(individual):
+    """Forget ``individual``'s fitness and tally: it is evaluated again, on new battles."""
+    del individual.fitness.values
+    individual.tally = None
 
-    Each is, with probability ``cxpb``, a child of subtree crossover of two
-    selected parents; with ``mutpb`` a mutated selected parent; else a copy of
-    a selected parent (reproduction). Draws from the global ``random``.
+
+def vary(population, toolbox, n, cxpb, mutpb, invalidate=invalidate):
+    """Return ``n`` new individuals bred from ``population`` with ``toolbox.select``.
+
+    Each is, with probability ``cxpb``, a child of ``toolbox.mate`` on two
+    selected parents; with ``mutpb`` a selected parent changed by
+    ``toolbox.mutate``; else a copy of a selected parent (reproduction), as
+    DEAP's ``varOr`` but one child at a time. Parents are copied by
+    ``toolbox.clone`` first; every new individual then goes through
+    ``invalidate``. The main loop, islands and contextual specialization
+    all breed with it. Draws from the global ``random``.
     """
     offspring = []
     while len(offspring) < n:
@@ -126,8 +136,7 @@ def vary(population, toolbox, n, cxpb, mutpb):
         else:
             offspring.append(toolbox.clone(toolbox.select(population, 1)[0]))
     for child in offspring:
-        del child.fitness.values
-        child.tally = None
+        invalidate(child)
     return offspring
 
 

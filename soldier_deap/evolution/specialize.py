@@ -35,24 +35,33 @@ sub-population, so ``evaluate`` calls = generations + 1.
 import copy
 import random
 
+from deap import base
+
 from soldier_deap import genes
 from soldier_deap.evolution import operators
+from soldier_deap.evolution.algorithms import vary
 from soldier_deap.evolution.cgp_operators import random_tree
 from soldier_deap.evolution.operators import within_limits
 from soldier_deap.rules import DEFAULT_RULES
 
 
 class _Candidate:
-    """A candidate gene and its fitness tuple (``None`` until evaluated)."""
+    """A candidate gene, its fitness tuple (``None`` until evaluated) and its parent."""
 
-    __slots__ = ("gene", "fitness")
+    __slots__ = ("gene", "fitness", "parent")
 
-    def __init__(self, gene, fitness=None):
+    def __init__(self, gene, fitness=None, parent=None):
         self.gene = gene
         self.fitness = fitness
+        self.parent = parent
 
     def child(self):
-        return _Candidate(genes.Gene(list(self.gene.point), copy.deepcopy(self.gene.tree)))
+        tree = copy.deepcopy(self.gene.tree)
+        return _Candidate(genes.Gene(list(self.gene.point), tree), parent=self)
+
+
+def _forget(candidate):
+    candidate.fitness = None
 
 
 def _tournament(subpopulation):
@@ -61,31 +70,42 @@ def _tournament(subpopulation):
     return b if b.fitness > a.fitness else a
 
 
+def _breeding_toolbox(pset, spec, toolbox_mutate, moving, options, rules):
+    """The toolbox :func:`~.algorithms.vary` breeds candidates with."""
+    _, _, context_chance, step = options
+
+    def mate(a, b):
+        p1, p2 = a.parent, b.parent
+        ta, tb = operators.cxSubtree(a.gene.tree, b.gene.tree, pset)
+        # The size limit keeps the parent's tree, as ``gp.staticLimit`` does.
+        a.gene.tree = ta if within_limits(ta, rules) else copy.deepcopy(p1.gene.tree)
+        b.gene.tree = tb if within_limits(tb, rules) else copy.deepcopy(p2.gene.tree)
+        if moving:
+            a.gene.point = genes.midpoint(p1.gene.point, p2.gene.point, spec, random)
+            b.gene.point = genes.midpoint(p2.gene.point, p1.gene.point, spec, random)
+        return a, b
+
+    def mutate(child):
+        (child.gene.tree,) = toolbox_mutate(child.gene.tree)
+        if moving and random.random() < context_chance:
+            child.gene.point = genes.nudge(child.gene.point, spec, random, step, rules=rules)
+        return (child,)
+
+    toolbox = base.Toolbox()
+    toolbox.register("select", lambda sub, k: [_tournament(sub) for _ in range(k)])
+    toolbox.register("clone", _Candidate.child)
+    toolbox.register("mate", mate)
+    toolbox.register("mutate", mutate)
+    return toolbox
+
+
 def _breed(subpopulation, n, pset, spec, toolbox_mutate, moving, options, rules):
-    """Return ``n`` new candidates bred within one sub-population."""
-    cxpb, mutpb, context_chance, step = options
-    offspring = []
-    while len(offspring) < n:
-        op = random.random()
-        if op < cxpb:
-            p1, p2 = _tournament(subpopulation), _tournament(subpopulation)
-            a, b = p1.child(), p2.child()
-            ta, tb = operators.cxSubtree(a.gene.tree, b.gene.tree, pset)
-            # The size limit keeps the parent's tree, as ``gp.staticLimit`` does.
-            a.gene.tree = ta if within_limits(ta, rules) else copy.deepcopy(p1.gene.tree)
-            b.gene.tree = tb if within_limits(tb, rules) else copy.deepcopy(p2.gene.tree)
-            if moving:
-                a.gene.point = genes.midpoint(p1.gene.point, p2.gene.point, spec, random)
-                b.gene.point = genes.midpoint(p2.gene.point, p1.gene.point, spec, random)
-            offspring.extend([a, b][: n - len(offspring)])
-        elif op < cxpb + mutpb:
-            child = _tournament(subpopulation).child()
-            (child.gene.tree,) = toolbox_mutate(child.gene.tree)
-            if moving and random.random() < context_chance:
-                child.gene.point = genes.nudge(child.gene.point, spec, random, step, rules=rules)
-            offspring.append(child)
-        else:
-            offspring.append(_tournament(subpopulation).child())
+    """Return ``n`` new candidates bred within one sub-population (by :func:`.algorithms.vary`)."""
+    cxpb, mutpb = options[:2]
+    toolbox = _breeding_toolbox(pset, spec, toolbox_mutate, moving, options, rules)
+    offspring = vary(subpopulation, toolbox, n, cxpb, mutpb, invalidate=_forget)
+    for child in offspring:
+        child.parent = None  # the parents may go
     return offspring
 
 
