@@ -42,6 +42,8 @@ _EXPORTS = {
     "new_state": "soldier_deap.evolution.algorithms",
     "Evaluator": "soldier_deap.evolution.evaluate",
     "EvalSpec": "soldier_deap.evolution.evaluate",
+    "RunSettings": "soldier_deap.evolution.options",
+    "run": "soldier_deap.evolution.run",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -9,6 +9,7 @@ checkpoint keeps (a resume must match it).
 """
 
 import argparse
+import dataclasses
 
 from soldier_deap import scores
 from soldier_deap.arena import DEFAULT_MAP
@@ -306,3 +307,55 @@ def technique_parser(name, description=None, prog=None):
     if technique.context is not None:
         add_cgp_arguments(parser, technique.context, technique.evolve_contexts)
     return parser
+
+
+def _settings_parser():
+    parser = argparse.ArgumentParser(add_help=False)
+    add_run_arguments(parser)
+    add_cgp_arguments(parser, context=None)  # no context: plain GP
+    from soldier_deap.evolution.folders import add_folder_arguments
+
+    return add_folder_arguments(parser)
+
+
+def _settings_fields():
+    fields = []
+    for action in _settings_parser()._actions:
+        default = action.default
+        if isinstance(default, list):
+            default = tuple(default)
+        fields.append((action.dest, object, dataclasses.field(default=default)))
+    return fields
+
+
+def _check_settings(self):
+    # what argparse checks on the command line: each option's choices and type
+    for action in _settings_parser()._actions:
+        value = getattr(self, action.dest)
+        if value is None or value == action.default:
+            continue
+        if action.choices is not None and value not in action.choices:
+            known = ", ".join(map(str, action.choices))
+            raise ValueError(f"RunSettings.{action.dest}: {value!r} is not one of {known}")
+        if action.type is not None and not isinstance(value, tuple):
+            try:
+                action.type(str(value))
+            except argparse.ArgumentTypeError as error:
+                raise ValueError(f"RunSettings.{action.dest}: {error}") from None
+
+
+RunSettings = dataclasses.make_dataclass(
+    "RunSettings",
+    _settings_fields(),
+    namespace={"__post_init__": _check_settings, "__module__": __name__},
+)
+RunSettings.__doc__ = """The settings of a run, as a dataclass: what the command line of a run sets.
+
+Its fields are the options of :func:`add_run_arguments` and
+:func:`add_cgp_arguments` (``context=None``: plain GP), under their
+``argparse`` names (``set_name`` for ``--set``), with the same defaults, so
+``run(RunSettings(population=100, generations=20, out="runs/x"))`` is
+``experiments/stack_gp.py --population 100 --generations 20 --out runs/x``.
+Fields left ``None`` come from ``preset``. Each value is checked as the
+command line would check it (``ValueError`` naming the field).
+"""
