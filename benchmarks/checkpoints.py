@@ -29,6 +29,8 @@ import subprocess
 import sys
 import tempfile
 
+from soldier_deap.atomic import write_json
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SETUPS = {
     "none": ["--checkpoint-every", "100000000"],
@@ -100,10 +102,7 @@ def main(argv=None):
         "final_checkpoint_bytes": best["none"]["checkpoint_bytes"],
     }
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    tmp = args.out + ".tmp"
-    with open(tmp, "w") as handle:
-        json.dump(summary, handle, indent=2)
-    os.replace(tmp, args.out)
+    write_json(args.out, summary)  # atomic: a temporary file, then a rename
 
 
 if __name__ == "__main__":

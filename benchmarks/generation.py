@@ -258,11 +258,11 @@ def compare(args):
         "same_population_everywhere": len(digests) == 1,
         "measurements": measured,
     }
+    # imported here, not at the top: a --child imports soldier_deap from --code
+    from soldier_deap.atomic import write_json
+
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    tmp = args.out + ".tmp"
-    with open(tmp, "w") as handle:
-        json.dump(summary, handle, indent=2)
-    os.replace(tmp, args.out)
+    write_json(args.out, summary)  # atomic: a temporary file, then a rename
 
 
 def main(argv=None):

@@ -18,6 +18,8 @@ import platform
 import subprocess
 import sys
 
+from soldier_deap.atomic import write_json
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCRIPT = os.path.join(ROOT, "benchmarks", "generation.py")
 
@@ -68,10 +70,7 @@ def main():
     print(f"numba all threads / 1 thread: {summary['threads_speedup_all_over_1']:.2f}x")
     print(f"same fitnesses in every setup: {summary['same_fitnesses_everywhere']}")
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    tmp = args.out + ".tmp"
-    with open(tmp, "w") as handle:
-        json.dump(summary, handle, indent=2)
-    os.replace(tmp, args.out)
+    write_json(args.out, summary)  # atomic: a temporary file, then a rename
 
 
 if __name__ == "__main__":

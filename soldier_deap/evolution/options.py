@@ -318,9 +318,13 @@ def _settings_parser():
     return add_folder_arguments(parser)
 
 
+# the options of a run, once: RunSettings' fields, and what each value is checked against
+_SETTINGS_ACTIONS = tuple(_settings_parser()._actions)
+
+
 def _settings_fields():
     fields = []
-    for action in _settings_parser()._actions:
+    for action in _SETTINGS_ACTIONS:
         default = action.default
         if isinstance(default, list):
             default = tuple(default)
@@ -330,7 +334,7 @@ def _settings_fields():
 
 def _check_settings(self):
     # what argparse checks on the command line: each option's choices and type
-    for action in _settings_parser()._actions:
+    for action in _SETTINGS_ACTIONS:
         value = getattr(self, action.dest)
         if value is None or value == action.default:
             continue

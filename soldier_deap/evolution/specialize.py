@@ -61,7 +61,9 @@ class _Candidate:
 
 
 def _forget(candidate):
+    # a new candidate: no fitness yet, and its parent may go once it is bred
     candidate.fitness = None
+    candidate.parent = None
 
 
 def _tournament(subpopulation):
@@ -97,16 +99,6 @@ def _breeding_toolbox(pset, spec, toolbox_mutate, moving, options, rules):
     toolbox.register("mate", mate)
     toolbox.register("mutate", mutate)
     return toolbox
-
-
-def _breed(subpopulation, n, pset, spec, toolbox_mutate, moving, options, rules):
-    """Return ``n`` new candidates bred within one sub-population (by :func:`.algorithms.vary`)."""
-    cxpb, mutpb = options[:2]
-    toolbox = _breeding_toolbox(pset, spec, toolbox_mutate, moving, options, rules)
-    offspring = vary(subpopulation, toolbox, n, cxpb, mutpb, invalidate=_forget)
-    for child in offspring:
-        child.parent = None  # the parents may go
-    return offspring
 
 
 def _new_individual(individual, gene):
@@ -242,12 +234,11 @@ def specialize(
             break
         generation += 1
         moving = generation > fixed_generations
+        toolbox = _breeding_toolbox(pset, spec, toolbox_mutate, moving, options, rules)
         new = []
         for sub in population:
             elite = max(sub, key=lambda c: c.fitness)  # max keeps the first of equals
-            new.append(
-                [elite, *_breed(sub, size - 1, pset, spec, toolbox_mutate, moving, options, rules)]
-            )
+            new.append([elite, *vary(sub, toolbox, size - 1, cxpb, mutpb, invalidate=_forget)])
         run([c for sub in new for c in sub[1:]])
         population = new
     report = {
