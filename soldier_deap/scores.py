@@ -280,6 +280,53 @@ def battle_cases(outcomes: Outcomes) -> np.ndarray:
     return found + hit + win + perfect
 
 
+def survive_cases(outcomes: Outcomes) -> np.ndarray:
+    """Return each battle's score as a lexicase case that ranks a draw above a loss.
+
+    ``0`` not found; once found: ``1`` lost without hitting the enemy, ``2``
+    lost having hit it, ``3`` a draw without a hit, ``4`` a draw with one,
+    ``5`` won (a battle in which both die included), ``6`` won without being
+    hit. The staging of :func:`battle_cases` is kept (finding first, a win
+    above anything short of it); only a fight survived now ranks above a
+    fight lost.
+
+    Args:
+        outcomes: ``N`` battles.
+
+    Returns:
+        ``int8[N]``, each in ``0..6``; higher is better.
+    """
+    found = outcomes.found
+    hit = (outcomes.hits_given > 0).astype(np.int8)
+    perfect = (outcomes.win & (outcomes.hits_taken == 0)).astype(np.int8)
+    alive = ~outcomes.loss
+    level = np.where(outcomes.win, 5 + perfect, 1 + hit + 2 * alive.astype(np.int8))
+    return np.where(found, level, 0).astype(np.int8)
+
+
+CASE_LEVELS = {"staged": battle_cases, "survive": survive_cases}
+"""Name -> function ``Outcomes -> int8[N]``: the case scores lexicase selection can use."""
+
+
+def case_scores(outcomes: Outcomes, levels: str = "staged") -> np.ndarray:
+    """Return each battle's lexicase case score under the levels named ``levels``.
+
+    Args:
+        outcomes: ``N`` battles.
+        levels: A name of :data:`CASE_LEVELS`.
+
+    Returns:
+        ``int8[N]``, higher is better.
+
+    Raises:
+        ValueError: For an unknown ``levels``.
+    """
+    if levels not in CASE_LEVELS:
+        known = ", ".join(CASE_LEVELS)
+        raise ValueError(f"unknown case levels {levels!r}; known: {known}")
+    return CASE_LEVELS[levels](outcomes)
+
+
 def staged_paper_fitness(t: Tally) -> float:
     """Return the paper's staged fitness as one number (``f1``, ``f2`` or ``f3``).
 

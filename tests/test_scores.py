@@ -272,6 +272,26 @@ def test_battle_cases_rank_the_stages_of_a_battle():
         assert cases[i] == expected, i
 
 
+def test_survive_cases_rank_a_draw_above_a_loss_and_keep_the_stages():
+    from soldier_deap.scores import CASE_LEVELS, case_scores
+
+    o = outcomes_of([r for r, _ in HAND_BATTLES])
+    cases = case_scores(o, "survive")
+    assert cases.dtype == np.int8 and cases.shape == (len(o),)
+    for i in range(len(o)):
+        expected = (
+            0 if not o.found[i]
+            else 6 if o.win[i] and o.hits_taken[i] == 0
+            else 5 if o.win[i]
+            else (3 if not o.loss[i] else 1) + (o.hits_given[i] > 0)
+        )  # fmt: skip
+        assert cases[i] == expected, i
+    assert {int(c) for c in cases} >= {0, 2, 4, 5, 6}  # a loss and a draw (both hit), wins
+    assert np.array_equal(case_scores(o), CASE_LEVELS["staged"](o))
+    with pytest.raises(ValueError, match="unknown case levels 'best'; known: staged, survive"):
+        case_scores(o, "best")
+
+
 def test_fitness_registry_pickles():
     import pickle
 

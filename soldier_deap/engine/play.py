@@ -350,14 +350,15 @@ def tallies_of_out(out, individuals, battles, rules: Rules = DEFAULT_RULES) -> l
 
 
 def evaluate_pack(packed: Pack, arena, rules: Rules, seed: int, first_battle: int, battles: int,
-                  *, cases: bool = False):  # fmt: skip
+                  *, cases: bool | str = False):  # fmt: skip
     """Play battles ``first_battle ..`` of every individual of ``packed``, scored.
 
     Returns ``(tallies, case_scores)``: a list of one
     :class:`~soldier_deap.scores.Tally` per individual, equal to
     ``Tally.from_outcomes`` of its :func:`play_many` outcomes, and ``None`` or
     (with ``cases``) ``int8 [individuals, battles]`` of
-    :func:`soldier_deap.scores.battle_cases`.
+    :func:`soldier_deap.scores.case_scores`: ``cases`` is a name of
+    :data:`soldier_deap.scores.CASE_LEVELS`, or ``True`` for ``"staged"``.
     """
     battles = _check_count("battles", battles, 0)
     first_battle = _check_count("first_battle", first_battle, 0)
@@ -367,4 +368,5 @@ def evaluate_pack(packed: Pack, arena, rules: Rules, seed: int, first_battle: in
     if not cases:
         return tallies, None
     whole = _outcomes(out, first_battle, individuals * battles)
-    return tallies, scores.battle_cases(whole).reshape(individuals, battles)
+    levels = "staged" if cases is True else cases
+    return tallies, scores.case_scores(whole, levels).reshape(individuals, battles)

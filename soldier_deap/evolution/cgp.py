@@ -173,7 +173,7 @@ def make_cgp_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
         seed,
         config.gp.battles,
         context=spec,
-        cases=selection.needs_cases(config.gp.selection),
+        cases=selection.needs_cases(config.gp.selection) and config.gp.cases,
     )
     toolbox.register(
         "genes", _new_genes, count, pset, spec, config.gp.init_min, config.gp.init_max,
@@ -183,7 +183,9 @@ def make_cgp_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     toolbox.register("population", tools.initRepeat, list, toolbox.individual)
     toolbox.register("individual_from", individual)
     toolbox.register("evaluate", Evaluator(toolbox.spec))
-    selection.register_selection(toolbox, config.gp.selection, config.gp.tournament)
+    selection.register_selection(
+        toolbox, config.gp.selection, config.gp.tournament, config.gp.lexicase_ties
+    )
     toolbox.register("mutate_tree", gp_toolbox.mutate)
     toolbox.register("mate_tree", gp_toolbox.mate)
     toolbox.register(

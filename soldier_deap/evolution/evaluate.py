@@ -44,7 +44,9 @@ class EvalSpec:
     battles: int
     engine: str = "fast"
     context: str | None = None  # ContextSpec.to_text() of contextual individuals
-    cases: bool = False  # also keep each battle's score (lexicase selection needs them)
+    # also keep each battle's score, for lexicase selection: False, or a name of
+    # scores.CASE_LEVELS (True: "staged")
+    cases: bool | str = False
     more_maps: tuple = ()  # (name, text) of further training maps: battles spread over all
 
     @classmethod
@@ -81,13 +83,24 @@ class EvalSpec:
             int(battles),
             engine,
             None if context is None else context.to_text(),
-            bool(cases),
+            _case_levels(cases),
             more,
         )
 
     def first_battle(self, generation):
         """Index of the first battle of ``generation``."""
         return generation * self.battles
+
+
+def _case_levels(cases):
+    # False (none), or the name of the case levels; True is "staged"
+    if cases is False or cases is None:
+        return False
+    levels = "staged" if cases is True else str(cases)
+    if levels not in scores.CASE_LEVELS:
+        known = ", ".join(scores.CASE_LEVELS)
+        raise ValueError(f"unknown case levels {cases!r}; known: {known}")
+    return levels
 
 
 @dataclass(frozen=True)
@@ -151,13 +164,17 @@ def evaluations_of(individuals, spec, generation, first_battle=None):
     """Like :func:`tallies_of`, but return ``(tally, cases)`` pairs.
 
     ``cases`` is ``None`` unless ``spec.cases``; then it is each battle's
-    :func:`soldier_deap.scores.battle_cases`, ``int8[spec.battles]``.
+    :func:`soldier_deap.scores.case_scores` under the levels ``spec.cases``
+    names, ``int8[spec.battles]``.
     """
     if spec.engine == "fast":
         first = spec.first_battle(generation) if first_battle is None else first_battle
         return _fast_evaluations(spec, first, individuals=individuals)
     return [
-        (scores.Tally.from_outcomes(o, rules), scores.battle_cases(o) if spec.cases else None)
+        (
+            scores.Tally.from_outcomes(o, rules),
+            scores.case_scores(o, spec.cases) if spec.cases else None,
+        )
         for o, rules in _outcomes_of(individuals, spec, generation, first_battle)
     ]
 
@@ -307,7 +324,7 @@ def evaluate_population(population, spec, generation, map_=map, chunks=1):
     individual's ``fitness.values`` and its ``tally`` attribute (a ``Tally``);
     returns the number of individuals evaluated. Results do not depend on
     ``map_`` or ``chunks``. With ``spec.cases`` each individual also gets a
-    ``cases`` attribute (``int8[spec.battles]``, :func:`scores.battle_cases`).
+    ``cases`` attribute (``int8[spec.battles]``, :func:`scores.case_scores`).
     """
     if getattr(map_, "func", map_) is map:  # toolbox.register wraps it in a partial
         # In this process the trees need no trip through their strings.

@@ -24,7 +24,8 @@ from soldier_deap.rules import DEFAULT_RULES
 def add_run_arguments(parser, set_name="stack", fitness=None):
     """Add the options of a GP run to an ``argparse`` parser.
 
-    The search settings (``--fitness``, ``--selection``, ``--tournament``,
+    The search settings (``--fitness``, ``--selection``, ``--cases``,
+    ``--lexicase-ties``, ``--tournament``,
     ``--battles``, ``--islands``, ``--retest``) default to ``None`` and are
     filled from ``--preset`` by :func:`resolve_preset` (``fitness``, when given,
     is the script's own default and wins over the preset's).
@@ -52,6 +53,20 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         choices=selection.SELECTIONS,
         help="parent selection (from --preset): tournament, double tournament (bloat"
         " control) or lexicase over the generation's battles",
+    )
+    parser.add_argument(
+        "--cases",
+        default=None,
+        choices=tuple(scores.CASE_LEVELS),
+        help="lexicase's case score of a battle (from --preset): staged (not found, found,"
+        " hit, won, won unhurt) or survive (a draw above a loss)",
+    )
+    parser.add_argument(
+        "--lexicase-ties",
+        default=None,
+        choices=selection.TIES,
+        help="lexicase's pick among individuals tied on every battle (from --preset):"
+        " random, or the smallest (bloat control)",
     )
     parser.add_argument(
         "--tournament", type=positive_int, default=None, help="tournament size (from --preset)"
@@ -234,6 +249,8 @@ def run_config(args):
         fitness=args.fitness,
         battles=args.battles,
         selection=args.selection,
+        cases=args.cases,
+        lexicase_ties=args.lexicase_ties,
         tournament=args.tournament,
         islands=args.islands,
         migrate_every=args.migrate_every,
@@ -282,6 +299,8 @@ def run_meta(args, config):
         "population": args.population,
         "battles": args.battles,
         "selection": args.selection,
+        "cases": args.cases,
+        "lexicase_ties": args.lexicase_ties,
         "tournament": args.tournament,
         "islands": args.islands,
         "migrate_every": args.migrate_every,

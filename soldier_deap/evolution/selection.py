@@ -13,7 +13,11 @@ adds what issue 13's study tried, as DEAP-style selection functions
 - ``lexicase``: lexicase selection over the generation's battles
   (:func:`selLexicase`): each parent is the survivor of the battles taken in
   a random order, keeping at each the individuals with the best case score
-  (:func:`soldier_deap.scores.battle_cases`).
+  (:func:`soldier_deap.scores.case_scores`). Its ``ties`` (:data:`TIES`)
+  say which of the individuals that tie on every battle is picked: any
+  (``random``, the textbook algorithm) or one of the smallest
+  (``smallest``: bloat control that costs the search nothing, since the
+  individuals it chooses among behaved the same on every battle).
 """
 
 import random
@@ -23,26 +27,37 @@ from deap import tools
 
 from soldier_deap.engine.jit import njit
 
+TIES = ("random", "smallest")
+"""How :func:`selLexicase` picks among the individuals left tied on every battle."""
 
-def selLexicase(individuals, k):  # noqa: N802 - DEAP's naming
+
+def selLexicase(individuals, k, ties="random"):  # noqa: N802 - DEAP's naming
     """Select ``k`` individuals by lexicase selection over their battles.
 
     Every individual carries ``cases``, ``int8[B]``, one score a battle, all on
     the same ``B`` battles (the generation's). For each pick the battles are
     shuffled; the candidates (at first all) are cut, battle by battle, to
     those with that battle's best score, until one is left or the battles run
-    out; a random survivor is picked. Draws from the global ``random``.
+    out; a survivor is picked at random (``ties="random"``) or at random
+    among the survivors of the fewest nodes (``ties="smallest"``). Draws from
+    the global ``random``.
 
     Args:
-        individuals: A list of evaluated individuals with ``cases``.
+        individuals: A list of evaluated individuals with ``cases`` (and a
+            ``len``, the program's size, for ``ties="smallest"``).
         k: How many to select (with replacement).
+        ties: A name of :data:`TIES`.
 
     Returns:
         A list of ``k`` of the ``individuals`` (the same objects).
     """
     if not individuals:
         raise ValueError("selLexicase needs individuals to select from")
+    if ties not in TIES:
+        raise ValueError(f"unknown lexicase ties {ties!r}; known: {', '.join(TIES)}")
     members, rows = _distinct_rows(individuals)
+    if ties == "smallest":
+        members = _smallest(individuals, members)
     scratch = np.empty(len(rows), dtype=np.int64)
     chosen = []
     order = list(range(rows.shape[1]))
@@ -108,6 +123,17 @@ def _distinct_rows(individuals):
 _LAST = {}
 
 
+def _smallest(individuals, members):
+    # each group cut to its members of the fewest nodes, kept with the grouping
+    if _LAST.get("smallest_of") is not members:
+        smallest = []
+        for group in members:
+            sizes = np.fromiter((len(individuals[int(i)]) for i in group), np.int64, len(group))
+            smallest.append(group[sizes == sizes.min()])
+        _LAST.update(smallest_of=members, smallest=smallest)
+    return _LAST["smallest"]
+
+
 SELECTIONS = ("tournament", "double", "lexicase")
 """The names of the parent selections a run can use (``GPConfig.selection``)."""
 
@@ -120,10 +146,12 @@ def needs_cases(name):
     return name == "lexicase"
 
 
-def register_selection(toolbox, name, tournament):
+def register_selection(toolbox, name, tournament, ties="random"):
     """Register ``toolbox.select`` as selection ``name`` (one of :data:`SELECTIONS`).
 
-    ``tournament`` is the fitness tournament's size (``tournament``, ``double``).
+    ``tournament`` is the fitness tournament's size (``tournament``, ``double``);
+    ``ties`` is how ``lexicase`` picks among individuals tied on every battle
+    (:data:`TIES`).
     """
     if name == "tournament":
         toolbox.register("select", tools.selTournament, tournsize=tournament)
@@ -136,7 +164,9 @@ def register_selection(toolbox, name, tournament):
             fitness_first=True,
         )
     elif name == "lexicase":
-        toolbox.register("select", selLexicase)
+        if ties not in TIES:
+            raise ValueError(f"unknown lexicase ties {ties!r}; known: {', '.join(TIES)}")
+        toolbox.register("select", selLexicase, ties=ties)
     else:
         raise ValueError(f"unknown selection {name!r}; known: {', '.join(SELECTIONS)}")
     return toolbox

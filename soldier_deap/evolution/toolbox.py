@@ -37,6 +37,8 @@ class GPConfig:
     mutation_max: int = 3
     tournament: int = 2
     selection: str = "tournament"  # a name of selection.SELECTIONS
+    cases: str = "staged"  # lexicase's case levels, a name of scores.CASE_LEVELS
+    lexicase_ties: str = "random"  # lexicase's pick among full ties, selection.TIES
     islands: int = 1  # demes bred apart, with ring migration (algorithms.vary)
     migrate_every: int = 10  # generations between migrations when islands > 1
     retest: int = 0  # extra battles for the best of each generation (algorithms.retest)
@@ -54,6 +56,12 @@ class GPConfig:
         if self.selection not in selection.SELECTIONS:
             known = ", ".join(selection.SELECTIONS)
             raise ValueError(f"unknown selection {self.selection!r}; known: {known}")
+        if self.cases not in scores.CASE_LEVELS:
+            known = ", ".join(scores.CASE_LEVELS)
+            raise ValueError(f"unknown case levels {self.cases!r}; known: {known}")
+        if self.lexicase_ties not in selection.TIES:
+            known = ", ".join(selection.TIES)
+            raise ValueError(f"unknown lexicase ties {self.lexicase_ties!r}; known: {known}")
         if self.retest < 0 or self.retest_top < 1:
             raise ValueError(
                 f"GPConfig.retest must be >= 0 and retest_top >= 1, got {self.retest},"
@@ -116,7 +124,7 @@ def make_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     toolbox.config = config
     toolbox.spec = EvalSpec.make(
         config.set_name, config.fitness, arena, rules, seed, config.battles,
-        cases=selection.needs_cases(config.selection),
+        cases=selection.needs_cases(config.selection) and config.cases,
     )  # fmt: skip
     if config.init_max > rules.max_height:
         raise ValueError(
@@ -127,7 +135,7 @@ def make_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     toolbox.register("population", tools.initRepeat, list, toolbox.individual)
     toolbox.register("individual_from", individual)
     toolbox.register("evaluate", Evaluator(toolbox.spec))
-    selection.register_selection(toolbox, config.selection, config.tournament)
+    selection.register_selection(toolbox, config.selection, config.tournament, config.lexicase_ties)
     toolbox.register("expr_mut", gp.genGrow, min_=config.mutation_min, max_=config.mutation_max)
     toolbox.register("mate", operators.cxSubtree, pset=pset)
     toolbox.register(

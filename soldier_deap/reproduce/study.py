@@ -69,6 +69,19 @@ CONFIGS = {
         _wins("--selection", "lexicase", "--islands", "4"),
     ),
     "strong": ("the `strong` preset (the default)", ["--preset", "strong"]),
+    "strong-small": (
+        "the `strong` preset, lexicase picking the smallest of the individuals tied on every"
+        " battle (bloat control)",
+        ["--preset", "strong", "--lexicase-ties", "smallest"],
+    ),
+    "strong-survive": (
+        "the `strong` preset, lexicase's case scores ranking a draw above a loss",
+        ["--preset", "strong", "--cases", "survive"],
+    ),
+    "strong-small-survive": (
+        "the `strong` preset with both: the smallest of full ties, a draw above a loss",
+        ["--preset", "strong", "--lexicase-ties", "smallest", "--cases", "survive"],
+    ),
     "strong-3maps": (
         "the `strong` preset trained on `paper`, `bunker` and `corridors` (tested on `paper`)",
         ["--preset", "strong", "--map", "paper,bunker,corridors"],

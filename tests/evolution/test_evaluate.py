@@ -37,15 +37,18 @@ def plain_evaluations(population, arenas, spec, generation):
         for a, (offset, count) in zip(arenas, map_shares(spec.battles, len(arenas)), strict=True)
     ]
     joined = [Outcomes.concatenate([p[i] for p in parts]) for i in range(len(population))]
-    return [(scores.Tally.from_outcomes(o), scores.battle_cases(o)) for o in joined]
+    levels = "staged" if spec.cases is True else spec.cases
+    return [(scores.Tally.from_outcomes(o), scores.case_scores(o, levels)) for o in joined]
 
 
-@pytest.mark.parametrize("maps", [["paper"], ["paper", "bunker"]])
-def test_fast_tallies_and_tasks_equal_outcome_by_outcome_scoring(maps):
+@pytest.mark.parametrize(
+    "maps, levels", [(["paper"], True), (["paper", "bunker"], True), (["paper"], "survive")]
+)
+def test_fast_tallies_and_tasks_equal_outcome_by_outcome_scoring(maps, levels):
     arenas = [get_arena(name) for name in maps]
     toolbox = make_toolbox(GPConfig(battles=13), arenas[0], seed=4)
     population = new_state(toolbox, 25, 4).population
-    spec = EvalSpec.make("stack", "staged", arenas, DEFAULT_RULES, 4, 13, cases=True)
+    spec = EvalSpec.make("stack", "staged", arenas, DEFAULT_RULES, 4, 13, cases=levels)
     expected = plain_evaluations(population, arenas, spec, 2)
     got = evaluations_of(population, spec, 2)
     assert [t for t, _ in got] == [t for t, _ in expected]

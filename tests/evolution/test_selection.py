@@ -32,7 +32,7 @@ class Case:
         self.cases = np.asarray(cases, dtype=np.int8)
 
 
-def naive_lexicase(individuals, k, rng):
+def naive_lexicase(individuals, k, rng, ties="random"):
     # The textbook algorithm, on Python lists, with the same draws as selLexicase.
     picks = []
     order = list(range(len(individuals[0].cases)))
@@ -44,6 +44,8 @@ def naive_lexicase(individuals, k, rng):
             pool = [ind for ind in pool if int(ind.cases[case]) == best]
             if len(pool) == 1:
                 break
+        if ties == "smallest":
+            pool = [ind for ind in pool if len(ind) == min(map(len, pool))]
         picks.append(pool[rng.randrange(len(pool))])
     return picks
 
@@ -104,6 +106,34 @@ def test_lexicase_needs_individuals_and_unknown_selection_is_refused():
         register_selection(base.Toolbox(), "best", 2)
     with pytest.raises(ValueError, match="unknown selection"):
         GPConfig(selection="best")
+
+
+class Sized(Case):
+    """A case-only individual with a size (its ``len``), for the ``smallest`` ties."""
+
+    def __init__(self, name, cases, size):
+        super().__init__(name, cases)
+        self.size = size
+
+    def __len__(self):
+        return self.size
+
+
+def test_lexicase_smallest_ties_pick_only_the_smallest_of_a_full_tie():
+    # two behaviours, each held by programs of several sizes
+    rng = np.random.default_rng(8)
+    rows = rng.integers(0, 5, size=(2, 15))
+    people = [Sized(i, rows[i % 2], size) for i, size in enumerate([9, 30, 5, 7, 5, 40, 7])]
+    random.seed(1)
+    picks = selLexicase(people, 300, ties="smallest")
+    # behaviour 0 (even names): sizes 9, 5, 5, 7 -> names 2 and 4; behaviour 1: 30, 7, 40 -> 3
+    assert {p.name for p in picks} == {2, 4, 3}
+    textbook = naive_lexicase(people, 300, random.Random(1), ties="smallest")
+    assert [p.name for p in picks] == [p.name for p in textbook]
+    with pytest.raises(ValueError, match="unknown lexicase ties 'largest'; known: random"):
+        selLexicase(people, 1, ties="largest")
+    with pytest.raises(ValueError, match="unknown lexicase ties"):
+        GPConfig(lexicase_ties="largest")
 
 
 def test_demes_cut_the_population_into_contiguous_near_equal_parts():
@@ -181,6 +211,7 @@ def test_retest_scores_the_best_on_more_battles():
     "options",
     [
         dict(selection="lexicase"),
+        dict(selection="lexicase", lexicase_ties="smallest", cases="survive"),
         dict(selection="double"),
         dict(islands=3, migrate_every=1),
         dict(retest=20),
@@ -226,6 +257,8 @@ def test_presets_fill_what_the_command_line_leaves_open():
         GPConfig(
             fitness=preset["fitness"],
             selection=preset["selection"],
+            cases=preset["cases"],
+            lexicase_ties=preset["lexicase_ties"],
             tournament=preset["tournament"],
             islands=preset["islands"],
             retest=preset["retest"],
