@@ -90,8 +90,15 @@ def _cmd_show(args):
             selector=selector, first_battle=rng.TEST_FIRST_BATTLE, hit_counts=True,
         )  # fmt: skip
         counts = counts if isinstance(counts, list) else [counts]
+    if args.engagements:
+        from soldier_deap.review.engagements import engagement_table, engagements
+
+        summary = engagements(behaviour, get_arena(args.map), args.seed, args.engagements)
+        print(f"how {args.engagements} test battles on {args.map} began (seed {args.seed}):")
+        print(engagement_table(summary))
     if not (args.listing or args.introns or args.tree or args.simplify):
-        print(behaviour_text(behaviour), end="")
+        if not args.engagements:
+            print(behaviour_text(behaviour), end="")
         return 0
     if args.listing:
         from soldier_deap.review.listing import behaviour_listing
@@ -329,6 +336,13 @@ def build_parser():
     show.add_argument("--introns", action="store_true", help="nodes never evaluated")
     show.add_argument("--tree", metavar="PNG", help="draw the tree, shaded by hit counts")
     show.add_argument("--simplify", metavar="FILE", help="write it without its introns")
+    show.add_argument(
+        "--engagements",
+        type=bounded_int(0, MAX_SHOW_BATTLES),
+        default=0,
+        metavar="N",
+        help="how N test battles began: who fired first, from how far, and how they ended",
+    )
     show.set_defaults(run=_cmd_show)
 
     plot = sub.add_parser("plot", help="plot a run from its log, or where a behaviour's genes run")

@@ -107,6 +107,8 @@ def tiny(argv):
         battles = int(argv[argv.index("--battles") + 1]) if "--battles" in argv else 400_000
         if argv[0] != "replay":
             _set(argv, "--battles", str(min(battles, MAX_TEST_BATTLES)))
+        if "--engagements" in argv:  # battles replayed by the reference engine
+            _set(argv, "--engagements", "50")
     return head + argv
 
 
