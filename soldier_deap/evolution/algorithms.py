@@ -51,9 +51,17 @@ def new_state(toolbox, population_size, seed, hall_of_fame_size=10):
 
 
 def new_logbook():
-    """Return an empty ``Logbook`` with the columns the loop records."""
+    """Return an empty ``Logbook`` with the columns the loop records.
+
+    ``print(logbook)`` shows a few columns a chapter (the best program's text
+    stays in its records, ``logbook.chapters["best"][i]["program"]``, but is
+    not printed: it made every row hundreds of characters wide).
+    """
     logbook = tools.Logbook()
     logbook.header = ["gen", "nevals", "fitness", "size", "best", "seconds"]
+    logbook.chapters["fitness"].header = ["avg", "max"]
+    logbook.chapters["size"].header = ["avg", "max"]
+    logbook.chapters["best"].header = ["success", "found", "killed", "size"]
     return logbook
 
 

@@ -45,6 +45,19 @@ def test_a_seeded_run_is_reproducible(set_name):
     assert hof_lines(a) != hof_lines(c)
 
 
+def test_print_logbook_is_narrow_and_the_records_keep_the_program(tmp_path):
+    state, _ = small_run(2)
+    lines = str(state.logbook).splitlines()
+    assert len(lines) == 3 + 2 and max(map(len, lines)) < 200  # was over 1,000
+    assert "success" in lines[2] and "program" not in str(state.logbook)
+    best = state.logbook.chapters["best"]
+    assert [entry["program"] for entry in best] and all(e["program"] for e in best)
+    # a resumed run's logbook prints the same way
+    save_checkpoint(tmp_path / "c.json", state, {})
+    resumed, _ = load_checkpoint(tmp_path / "c.json", small_run(0)[1])
+    assert str(resumed.logbook).splitlines()[:3] == lines[:3]
+
+
 def test_stop_and_resume_ends_with_the_same_hall_of_fame(tmp_path):
     straight, _ = small_run(5)
     first, toolbox = small_run(2)
