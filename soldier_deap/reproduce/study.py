@@ -82,6 +82,11 @@ CONFIGS = {
         "the `strong` preset with both: the smallest of full ties, a draw above a loss",
         ["--preset", "strong", "--lexicase-ties", "smallest", "--cases", "survive"],
     ),
+    "strong-typed": (
+        "the `strong` preset with the strongly typed set (its ENEMY_POSITION, DISTANCE_TO and"
+        " MOVE_TO make walking up to the enemy before the first shot a small subtree)",
+        ["--preset", "strong", "--set", "typed"],
+    ),
     "strong-3maps": (
         "the `strong` preset trained on `paper`, `bunker` and `corridors` (tested on `paper`)",
         ["--preset", "strong", "--map", "paper,bunker,corridors"],
