@@ -12,7 +12,7 @@ from soldier_deap.review.battle_log import battle_log
 from soldier_deap.review.engagements import OPENINGS, engagement_table, engagements, opening
 
 
-@pytest.mark.parametrize("name", ["champion_stack", "turn_and_shoot", "idle"])
+@pytest.mark.parametrize("name", ["champion_stack", "typed_stalker", "turn_and_shoot", "idle"])
 def test_the_openings_share_out_the_battles_the_fast_engine_plays(name):
     behaviour, arena = load_behaviour(name), get_arena()
     summary = engagements(behaviour, arena, seed=3, battles=150)
