@@ -18,8 +18,10 @@ import copy
 import functools
 import random
 
+import numpy as np
 from deap import gp
 
+from soldier_deap.engine.jit import njit
 from soldier_deap.programs import sets
 from soldier_deap.rules import DEFAULT_RULES
 from soldier_deap.scores import Tally
@@ -84,21 +86,31 @@ def cxSubtree(tree1, tree2, pset):  # noqa: N802 - DEAP's naming
     """
     if len(tree1) < 2 or len(tree2) < 2:
         return tree1, tree2
-    (types1, depths1), (types2, depths2) = _walk(tree1), _walk(tree2)
-    common = sorted(set(types1) & set(types2), key=lambda t: t.__name__)
+    # one attribute read a node, then array work: a per-node Python loop was a third
+    # of a paper-preset generation
+    rets1, rets2 = [node.ret for node in tree1], [node.ret for node in tree2]
+    depths1, depths2 = _depths(tree1), _depths(tree2)
+    common = sorted(set(rets1[1:]) & set(rets2[1:]), key=lambda t: t.__name__)
     if common:
         type_ = random.choice(common)
-        span1 = tree1.searchSubtree(random.choice(types1[type_]))
-        span2 = tree2.searchSubtree(random.choice(types2[type_]))
+        span1 = _span(depths1, random.choice(_positions(rets1, type_)))
+        span2 = _span(depths2, random.choice(_positions(rets2, type_)))
         tree1[span1], tree2[span2] = tree2[span2], tree1[span1]
         heights = (
             _swapped_height(depths1, span1, depths2, span2),
             _swapped_height(depths2, span2, depths1, span1),
         )
+        if tree1[0].name == tree2[0].name == "RETURN":
+            # both were whole programs, so only what came in can need repair
+            _repair_inserted(tree1, pset, depths1, span1.start, span2.stop - span2.start)
+            _repair_inserted(tree2, pset, depths2, span2.start, span1.stop - span1.start)
+        else:
+            repair(tree1, pset)
+            repair(tree2, pset)
     else:
-        heights = (max(depths1), max(depths2))
-    repair(tree1, pset)
-    repair(tree2, pset)
+        heights = (int(depths1.max()), int(depths2.max()))
+        repair(tree1, pset)
+        repair(tree2, pset)
     for tree, tree_height in zip((tree1, tree2), heights, strict=True):
         _KNOWN_HEIGHTS[id(tree)] = (len(tree), tree_height)  # repair keeps the shape
     return tree1, tree2
@@ -133,46 +145,68 @@ def repair(tree, pset):
     return tree
 
 
+def _repair_inserted(tree, pset, depths, start, length):
+    # :func:`repair` of a repaired program into which crossover put ``length`` nodes at
+    # ``start`` (``depths``: the node depths from before): ADF calls that came into an
+    # ADF body become 0.0 (crossover moves no ParameterChoice, which generators make)
+    if np.count_nonzero(depths[1 : start + 1] == 1) < 2:
+        return  # the swap is in the main tree
+    for i in range(start, start + length):
+        if tree[i].name in _ADFS:
+            tree[i] = sets.constant(pset, 0.0)
+
+
 _ADFS = frozenset(sets.ADF_NAMES)
 _KNOWN_HEIGHTS = {}
 """``id(tree) -> (len, height)`` of the trees the variation running in :func:`limit` made."""
 
 
-def _walk(tree):
-    """``(positions by type without the root, depth of each node)`` of a tree, in one pass."""
-    positions = {}
-    depths = []
-    stack = [0]
-    pop, extend, note = stack.pop, stack.extend, depths.append
-    for index, node in enumerate(tree):
-        depth = pop()
-        note(depth)
-        ret = node.ret
-        if ret in positions:
-            positions[ret].append(index)
-        else:
-            positions[ret] = [index]
-        arity = node.arity
-        if arity:
-            extend([depth + 1] * arity)
-    root = positions[tree[0].ret]  # never the RETURN root
-    del root[0]
-    if not root:
-        del positions[tree[0].ret]
-    return positions, depths
+def _positions(rets, type_):
+    # the nodes of type ``type_`` but the root, in order (DEAP offers them in this order)
+    return [i for i in range(1, len(rets)) if rets[i] is type_]
+
+
+def _depths(tree):
+    """``int64[len(tree)]``: the depth of each node (the root at 0)."""
+    arities = np.fromiter([node.arity for node in tree], np.int64, len(tree))
+    return _depth_kernel(arities)
+
+
+@njit
+def _depth_kernel(arities):
+    # arities: int64[N] of a prefix tree; returns int64[N] depths
+    depths = np.empty(arities.shape[0], dtype=np.int64)
+    pending = np.empty(arities.shape[0] + 1, dtype=np.int64)  # depths of the nodes to come
+    pending[0] = 0
+    size = 1
+    for i in range(arities.shape[0]):
+        size -= 1
+        depth = pending[size]
+        depths[i] = depth
+        for _ in range(arities[i]):
+            pending[size] = depth + 1
+            size += 1
+    return depths
+
+
+def _span(depths, index):
+    """The slice of the subtree rooted at ``index`` (``tree.searchSubtree(index)``)."""
+    after = np.flatnonzero(depths[index + 1 :] <= depths[index])
+    return slice(index, index + 1 + int(after[0]) if after.size else len(depths))
 
 
 def _swapped_height(depths, span, other_depths, other_span):
     """Height of a tree (node depths ``depths``) once ``span`` holds the other's ``other_span``."""
-    outside = max(depths[: span.start])  # the root is outside
+    outside = int(depths[: span.start].max())  # the root is outside
     if span.stop < len(depths):
-        outside = max(outside, max(depths[span.stop :]))
-    inserted = max(other_depths[other_span]) - other_depths[other_span.start]
-    return max(outside, depths[span.start] + inserted)
+        outside = max(outside, int(depths[span.stop :].max()))
+    inserted = int(other_depths[other_span].max()) - int(other_depths[other_span.start])
+    return max(outside, int(depths[span.start]) + inserted)
 
 
 def _positions_by_type(tree):
-    return _walk(tree)[0]
+    rets = [node.ret for node in tree]
+    return {type_: _positions(rets, type_) for type_ in dict.fromkeys(rets[1:])}
 
 
 def mutSubtree(tree, expr, pset):  # noqa: N802

@@ -174,6 +174,45 @@ def test_crossover_knows_its_childrens_heights(set_name):
     operators._KNOWN_HEIGHTS.clear()
 
 
+def textbook_crossover(tree1, tree2, pset):
+    # DEAP's cxOnePoint with the types sorted by name, and sets.repair of both trees
+    def positions(tree):
+        found = {}
+        for i, node in enumerate(tree[1:], 1):
+            found.setdefault(node.ret, []).append(i)
+        return found
+
+    types1, types2 = positions(tree1), positions(tree2)
+    common = sorted(set(types1) & set(types2), key=lambda t: t.__name__)
+    if common:
+        type_ = random.choice(common)
+        span1 = tree1.searchSubtree(random.choice(types1[type_]))
+        span2 = tree2.searchSubtree(random.choice(types2[type_]))
+        tree1[span1], tree2[span2] = tree2[span2], tree1[span1]
+    return sets.repair(tree1, pset), sets.repair(tree2, pset)
+
+
+@pytest.mark.parametrize("set_name", sorted(sets.PRIMITIVE_SETS))
+def test_crossover_is_the_textbook_one_with_the_same_draws(set_name):
+    toolbox = make_toolbox(GPConfig(set_name=set_name, init_max=6), get_arena("paper"))
+    random.seed(21)
+    population = toolbox.population(n=40)
+    repaired = 0  # crossovers that carried an ADF call into an ADF body
+    for step in range(400):
+        a, b = random.sample(population, 2)
+        state = random.getstate()
+        ours = operators.cxSubtree(operators.clone(a), operators.clone(b), toolbox.pset)
+        random.setstate(state)
+        theirs = textbook_crossover(operators.clone(a), operators.clone(b), toolbox.pset)
+        assert [str(t) for t in ours] == [str(t) for t in theirs], step
+        adf_calls = sum(n.name in sets.ADF_NAMES for t in (a, b) for n in t)
+        repaired += sum(n.name in sets.ADF_NAMES for t in ours for n in t) < adf_calls
+        population[step % 40] = ours[step % 2]
+    operators._KNOWN_HEIGHTS.clear()
+    # the typed set's random trees hold few ADF calls (a dozen in 40 trees)
+    assert repaired > 0 or set_name == "typed"
+
+
 @pytest.mark.parametrize("set_name", sorted(sets.PRIMITIVE_SETS))
 def test_one_pass_repair_equals_sets_repair(set_name):
     pset = sets.get_pset(set_name)
