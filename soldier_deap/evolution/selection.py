@@ -58,17 +58,81 @@ def selLexicase(individuals, k, ties="random"):  # noqa: N802 - DEAP's naming
     members, rows = _distinct_rows(individuals)
     if ties == "smallest":
         members = _smallest(individuals, members)
-    scratch = np.empty(len(rows), dtype=np.int64)
-    chosen = []
-    order = list(range(rows.shape[1]))
-    for _ in range(k):
-        random.shuffle(order)
-        survivor = _survivor(rows, np.asarray(order, dtype=np.int64), scratch)
-        if survivor < 0:  # distinct rows cannot tie on every battle
-            raise AssertionError("lexicase: distinct case rows tied on every battle")
-        pool = members[survivor]
-        chosen.append(individuals[int(pool[random.randrange(len(pool))])])
-    return chosen
+    if _LAST.get("sizes_of") is not members:
+        _LAST.update(sizes_of=members, sizes=np.fromiter(map(len, members), np.int64))
+    survivors, picks = _draws(rows, _LAST["sizes"], int(k))
+    if np.any(survivors < 0):  # distinct rows cannot tie on every battle
+        raise AssertionError("lexicase: distinct case rows tied on every battle")
+    return [individuals[int(members[s][p])] for s, p in zip(survivors, picks, strict=True)]
+
+
+# Each pick shuffles the battles with ``random.shuffle`` and draws its survivor with
+# ``random.randrange``: in Python that was most of a strong-preset generation's
+# selection. The kernel below makes exactly those draws from the same Mersenne Twister
+# words: CPython's ``getrandbits(k)`` is, for ``k <= 32``, one 32-bit word shifted
+# right by ``32 - k`` (``_randbelow`` rejects and draws again), and for ``k = 32 * n``
+# the next ``n`` words, the first the least significant. The global state is then put
+# back and moved on by the words used, so runs keep every draw of the textbook
+# algorithm.
+def _draws(rows, sizes, k):
+    """``(survivor row, index in its group)``, ``int64[k]`` each, from the global ``random``."""
+    state = random.getstate()
+    count = k * (2 * rows.shape[1] + 8) + 64
+    while True:
+        bits = random.getrandbits(32 * count).to_bytes(4 * count, "little")
+        words = np.frombuffer(bits, dtype="<u4").astype(np.int64)
+        survivors, picks, used = _lexicase_kernel(rows, sizes, k, words)
+        random.setstate(state)
+        if used >= 0:
+            break
+        count *= 2  # rejections ran past the words drawn: draw more, the same ones first
+    if used:
+        random.getrandbits(32 * used)
+    return survivors, picks
+
+
+@njit
+def _below(n, words, at):
+    # CPython's _randbelow_with_getrandbits(n) on words[at:]: (value, next at), at -1 if
+    # the words ran out
+    bits = 0
+    while (1 << bits) <= n:
+        bits += 1
+    while at < words.shape[0]:
+        r = words[at] >> (32 - bits)
+        at += 1
+        if r < n:
+            return r, at
+    return 0, -1
+
+
+@njit
+def _lexicase_kernel(rows, sizes, k, words):
+    # rows: int8[R, B] distinct case rows; sizes: int64[R] each row's group size;
+    # words: uint64[W] Mersenne Twister outputs. Returns (survivor int64[k], pick
+    # int64[k], words used or -1): random.shuffle of one order of the battles per pick,
+    # then random.randrange(group size)
+    battles = rows.shape[1]
+    order = np.arange(battles)
+    scratch = np.empty(rows.shape[0], dtype=np.int64)
+    survivors = np.empty(k, dtype=np.int64)
+    picks = np.empty(k, dtype=np.int64)
+    at = 0
+    for pick in range(k):
+        for i in range(battles - 1, 0, -1):
+            j, at = _below(i + 1, words, at)
+            if at < 0:
+                return survivors, picks, -1
+            order[i], order[j] = order[j], order[i]
+        survivor = _survivor(rows, order, scratch)
+        survivors[pick] = survivor
+        if survivor < 0:
+            picks[pick] = 0
+            continue
+        picks[pick], at = _below(sizes[survivor], words, at)
+        if at < 0:
+            return survivors, picks, -1
+    return survivors, picks, at
 
 
 @njit

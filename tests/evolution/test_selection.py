@@ -55,8 +55,17 @@ def test_lexicase_agrees_with_the_textbook_algorithm():
     people = [Case(i, rng.integers(0, 5, size=30)) for i in range(40)]
     random.seed(11)
     ours = selLexicase(people, 200)
-    expected = naive_lexicase(people, 200, random.Random(11))
+    textbook = random.Random(11)
+    expected = naive_lexicase(people, 200, textbook)
     assert [p.name for p in ours] == [p.name for p in expected]
+    # the draws are made in a kernel: the global random is left where the textbook's is
+    assert random.getstate() == textbook.getstate()
+    # groups of one individual (randrange(1) still draws) and a single battle
+    few = [Case(i, [i % 3]) for i in range(3)]
+    random.seed(3)
+    textbook = random.Random(3)
+    assert selLexicase(few, 40) == naive_lexicase(few, 40, textbook)
+    assert random.getstate() == textbook.getstate()
     assert len({p.name for p in ours}) > 5  # it keeps many specialists
 
 
