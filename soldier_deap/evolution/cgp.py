@@ -18,15 +18,15 @@ Between generations, :func:`cgp_extra_step` adds what the paper adds:
 """
 
 import copy
-import random
 from dataclasses import dataclass, field
 
 from deap import base, tools
 
 from soldier_deap import scores
-from soldier_deap.evolution import cgp_operators, operators, selection
+from soldier_deap.evolution import cgp_operators, selection
+from soldier_deap.evolution.algorithms import vary
 from soldier_deap.evolution.evaluate import EvalSpec, Evaluator, tallies_of
-from soldier_deap.evolution.specialize import specialize
+from soldier_deap.evolution.specialize import Candidate, breeding_toolbox, forget, specialize
 from soldier_deap.evolution.toolbox import GPConfig, individual_class, make_toolbox
 from soldier_deap.genes import ContextSpec, Gene
 from soldier_deap.rules import DEFAULT_RULES
@@ -231,46 +231,53 @@ def refine_gene(individual, index, toolbox, generation):
     """Refine gene ``index`` of ``individual`` by a small GP, the other genes held fixed.
 
     A population of ``refine_size`` variants of the gene's tree (the original
-    and mutants) evolves for ``refine_generations`` generations by tournament,
-    subtree crossover and mutation, each variant judged as the individual with
-    that tree in place, on generation ``generation``'s battles. Returns the
-    best individual found (a new one), or ``individual`` if none beat it.
+    and mutants) evolves for ``refine_generations`` generations, each variant
+    judged as the individual with that tree in place, on generation
+    ``generation``'s battles. Each generation keeps the best variant found so far
+    and breeds the others as the GP loop breeds (:func:`.algorithms.vary` with
+    tournaments of two, crossover with ``cxpb``, else mutation), as
+    specialization does. Returns the best individual found (a new one), or
+    ``individual`` if none beat it.
     """
     config = toolbox.config
+    point = individual[index].point
 
     def with_tree(tree):
         genes = [Gene(g.point, g.tree) for g in individual]
-        genes[index] = Gene(individual[index].point, tree)
+        genes[index] = Gene(point, tree)
         return genes
+
+    def judged(candidates):
+        fits = _fitness_of([with_tree(c.gene.tree) for c in candidates], toolbox, generation)
+        for candidate, fit in zip(candidates, fits, strict=True):
+            candidate.fitness = fit
+        return candidates
 
     base_tree = individual[index].tree
     trees = [toolbox.clone(base_tree)]
     trees += [
         toolbox.mutate_tree(toolbox.clone(base_tree))[0] for _ in range(config.refine_size - 1)
     ]
-    fits = _fitness_of([with_tree(t) for t in trees], toolbox, generation)
-    baseline = fits[0]
-    best_tree, best_fit = trees[0], baseline
+    variants = judged([Candidate(Gene(point, tree)) for tree in trees])
+    baseline = best = variants[0]
+    breeder = breeding_toolbox(toolbox.pset, None, toolbox.mutate_tree, False, (), toolbox.rules)
     for _ in range(config.refine_generations):
-        children = [toolbox.clone(best_tree)]
-        while len(children) < config.refine_size:
-            a, b = (max(random.sample(range(len(trees)), 2), key=lambda i: fits[i]) for _ in "ab")
-            child = toolbox.clone(trees[a])
-            if random.random() < config.cxpb:
-                operators.cxSubtree(child, toolbox.clone(trees[b]), toolbox.pset)
-                if not operators.within_limits(child, toolbox.rules):
-                    child = toolbox.clone(trees[a])
-            else:
-                (child,) = toolbox.mutate_tree(child)
-            children.append(child)
-        trees, fits = children, _fitness_of([with_tree(t) for t in children], toolbox, generation)
-        top = max(range(len(trees)), key=lambda i: fits[i])
-        if fits[top] > best_fit:
-            best_tree, best_fit = trees[top], fits[top]
-    if best_fit <= baseline:
+        children = vary(
+            variants, breeder, config.refine_size - 1, config.cxpb, 1.0 - config.cxpb,
+            invalidate=forget,
+        )  # fmt: skip
+        judged(children)
+        variants = [best, *children]
+        top = max(children, key=_candidate_fitness)  # max keeps the first of equals
+        if top.fitness > best.fitness:
+            best = top
+    if best is baseline:
         return individual
-    refined = toolbox.individual_from(with_tree(best_tree))
-    return refined
+    return toolbox.individual_from(with_tree(best.gene.tree))
+
+
+def _candidate_fitness(candidate):
+    return candidate.fitness
 
 
 def cgp_extra_step(population, toolbox, generation):

@@ -45,7 +45,7 @@ from soldier_deap.evolution.operators import within_limits
 from soldier_deap.rules import DEFAULT_RULES
 
 
-class _Candidate:
+class Candidate:
     """A candidate gene, its fitness tuple (``None`` until evaluated) and its parent."""
 
     __slots__ = ("gene", "fitness", "parent")
@@ -56,12 +56,15 @@ class _Candidate:
         self.parent = parent
 
     def child(self):
-        tree = copy.deepcopy(self.gene.tree)
-        return _Candidate(genes.Gene(list(self.gene.point), tree), parent=self)
+        """A copy to breed (its own tree and point), with this candidate as its parent."""
+        tree, point = copy.deepcopy(self.gene.tree), self.gene.point
+        # a manual context is a label (a room letter, a stage name), not a point
+        point = point if point is None or isinstance(point, str) else list(point)
+        return Candidate(genes.Gene(point, tree), parent=self)
 
 
-def _forget(candidate):
-    # a new candidate: no fitness yet, and its parent may go once it is bred
+def forget(candidate):
+    """Make a bred :class:`Candidate` new: no fitness yet, and no parent held."""
     candidate.fitness = None
     candidate.parent = None
 
@@ -72,9 +75,15 @@ def _tournament(subpopulation):
     return b if b.fitness > a.fitness else a
 
 
-def _breeding_toolbox(pset, spec, toolbox_mutate, moving, options, rules):
-    """The toolbox :func:`~.algorithms.vary` breeds candidates with."""
-    _, _, context_chance, step = options
+def breeding_toolbox(pset, spec, toolbox_mutate, moving, options, rules):
+    """The toolbox :func:`~.algorithms.vary` breeds :class:`Candidate` genes with.
+
+    ``toolbox_mutate`` mutates a tree; with ``moving`` the children's context
+    points move too (``options``' ``context_chance`` and ``step``: see
+    :func:`specialize`), else ``spec`` and ``options`` are not used.
+    Specialization and the refinement of :func:`~.cgp.refine_gene` breed with it.
+    """
+    context_chance, step = options[2:] if moving else (0.0, 0.0)
 
     def mate(a, b):
         p1, p2 = a.parent, b.parent
@@ -95,7 +104,7 @@ def _breeding_toolbox(pset, spec, toolbox_mutate, moving, options, rules):
 
     toolbox = base.Toolbox()
     toolbox.register("select", lambda sub, k: [_tournament(sub) for _ in range(k)])
-    toolbox.register("clone", _Candidate.child)
+    toolbox.register("clone", Candidate.child)
     toolbox.register("mate", mate)
     toolbox.register("mutate", mutate)
     return toolbox
@@ -204,7 +213,7 @@ def specialize(
             trees = [toolbox_mutate(copy.deepcopy(holder))[0] for _ in range(size)]
         else:
             trees = [random_tree(pset, init_min, init_max, rules) for _ in range(size)]
-        population.append([_Candidate(genes.Gene(point, tree)) for tree in trees])
+        population.append([Candidate(genes.Gene(point, tree)) for tree in trees])
     counts = {"evaluations": 0, "candidates": 0}
 
     def run(batch, prefix=()):
@@ -234,11 +243,11 @@ def specialize(
             break
         generation += 1
         moving = generation > fixed_generations
-        toolbox = _breeding_toolbox(pset, spec, toolbox_mutate, moving, options, rules)
+        toolbox = breeding_toolbox(pset, spec, toolbox_mutate, moving, options, rules)
         new = []
         for sub in population:
             elite = max(sub, key=lambda c: c.fitness)  # max keeps the first of equals
-            new.append([elite, *vary(sub, toolbox, size - 1, cxpb, mutpb, invalidate=_forget)])
+            new.append([elite, *vary(sub, toolbox, size - 1, cxpb, mutpb, invalidate=forget)])
         run([c for sub in new for c in sub[1:]])
         population = new
     report = {
