@@ -130,7 +130,10 @@ def budget_text(args):
              f"{args.generations} generations"]  # fmt: skip
     if args.minutes:
         parts.append(f"at most {args.minutes:g} minutes")
-    return ", ".join(parts) + f", {args.set_name} set, map `{args.map}`"
+    return (
+        ", ".join(parts)
+        + f", {args.set_name} set, map `{args.map}` (where a configuration names no other)"
+    )
 
 
 def main(argv=None):
@@ -155,7 +158,10 @@ def main(argv=None):
             status = 2
     found = study.load_study(args.out, args.configs)
     rows = study.study_rows(found, args.reference)
-    path = study.write_quality(args.report, rows, args.reference, budget_text(args), command)
+    path = study.write_quality(
+        args.report, rows, args.reference, budget_text(args), command,
+        test_battles=args.test_battles,
+    )  # fmt: skip
     print(f"{path}: {sum(r['runs'] for r in rows)} finished runs")
     return status
 

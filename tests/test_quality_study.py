@@ -32,6 +32,9 @@ def test_the_study_runs_resumes_and_reports_its_own_runs(tmp_path, capsys):
     rows = {row[0].strip("`"): row for row in cells if len(row) == 11 and row[0][:1] == "`"}
     paper, lexicase = success(tmp_path, "paper"), success(tmp_path, "wins-lexicase")
     assert len(paper) == len(lexicase) == 3
+    assert "is tested on 1,000 battles of the `paper` map" in report  # --test-battles
+    for folder in (tmp_path / "runs" / "paper").glob("seed-*"):
+        assert json.loads((folder / "test.json").read_text())["test"]["n"] == 1000
 
     def spread(rates):
         cell = f"{100 * np.median(rates):.1f} ({100 * min(rates):.1f}-{100 * max(rates):.1f})"

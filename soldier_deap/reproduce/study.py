@@ -163,8 +163,8 @@ def _p(value):
     return "--" if value is None else f"{value:.2g}"
 
 
-def markdown(rows, reference, budget, command, notes=""):
-    """The text of ``docs/quality.md`` from :func:`study_rows`."""
+def markdown(rows, reference, budget, command, notes="", test_battles=400_000):
+    """The text of ``docs/quality.md`` from :func:`study_rows` (``test_battles`` a champion)."""
     lines = [
         "# Soldier quality: what the search needs",
         "",
@@ -172,7 +172,7 @@ def markdown(rows, reference, budget, command, notes=""):
         " from its run folders. `--report-only` writes it again.*",
         "",
         f"Budget of every run: {budget}. Each run's champion (its `best.txt`) is tested on"
-        " 400,000 battles of the `paper` map that no run trains on. Rates: percent of the"
+        f" {test_battles:,} battles of the `paper` map that no run trains on. Rates: percent of the"
         " test battles, median (min-max) over the runs. *Trapped*: champion success below"
         f" {TRAPPED_BELOW:.0%}. Against `{reference}`: the two-sided Mann-Whitney U test of"
         " the runs' success, Holm's correction over the table, Vargha-Delaney A12 (the chance"
@@ -215,7 +215,7 @@ def markdown(rows, reference, budget, command, notes=""):
     return "\n".join(lines)
 
 
-def write_quality(path, rows, reference, budget, command, notes=""):
+def write_quality(path, rows, reference, budget, command, notes="", test_battles=400_000):
     """Write :func:`markdown` to ``path`` (atomically); return ``path``."""
-    write_text(path, markdown(rows, reference, budget, command, notes))
+    write_text(path, markdown(rows, reference, budget, command, notes, test_battles))
     return path
