@@ -26,7 +26,7 @@ from soldier_deap.argtypes import non_negative_int, positive_int, positive_minut
 from soldier_deap.atomic import write_json
 from soldier_deap.evolution import parallel
 from soldier_deap.evolution.checkpoint import CheckpointError
-from soldier_deap.evolution.options import add_run_arguments
+from soldier_deap.evolution.options import add_cgp_arguments, add_run_arguments
 from soldier_deap.evolution.run import run
 from soldier_deap.reproduce import study, techniques
 from soldier_deap.reproduce.maps import FILE, test_on_maps
@@ -82,6 +82,7 @@ def run_args(name, seed, args, checkpoint):
         argv += ["--resume", checkpoint]
     parser = argparse.ArgumentParser(prog="stack_gp.py")
     add_run_arguments(parser)
+    add_cgp_arguments(parser, context=None)  # plain GP unless the configuration names one
     return parser.parse_args(argv), argv
 
 

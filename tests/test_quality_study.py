@@ -63,3 +63,15 @@ def test_the_study_runs_resumes_and_reports_its_own_runs(tmp_path, capsys):
         (tmp_path / "runs" / "wins-lexicase" / "seed-3" / "checkpoint.json").read_text()
     )
     assert json.dumps(checkpoint).count('"lexicase"') >= 1
+
+
+def test_contextual_configurations_run_as_the_technique_scripts_do(tmp_path):
+    # a study's contextual run parses to the settings of its technique's own script
+    from soldier_deap.evolution.options import technique_parser
+
+    args = quality.parse_args(["--out", str(tmp_path), "--seeds", "7"])
+    for name in ("cgp-rooms", "cgp-stages", "cgp-auto-xy", "cgp-auto-generic"):
+        options, argv = quality.run_args(name, 7, args, None)
+        script = technique_parser(name).parse_args(argv)
+        assert vars(options) == vars(script), name
+        assert options.context == study.CONFIGS[name][1][3]

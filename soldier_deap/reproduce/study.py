@@ -87,6 +87,23 @@ CONFIGS = {
         " MOVE_TO make walking up to the enemy before the first shot a small subtree)",
         ["--preset", "strong", "--set", "typed"],
     ),
+    "cgp-rooms": (
+        "the `strong` preset, contextual GP with the rooms as contexts",
+        ["--preset", "strong", "--context", "rooms"],
+    ),
+    "cgp-stages": (
+        "the `strong` preset, contextual GP with the stages of a fight as contexts",
+        ["--preset", "strong", "--context", "stages"],
+    ),
+    "cgp-auto-xy": (
+        "the `strong` preset, contextual GP with evolved xy contexts (specialization from mutants)",
+        ["--preset", "strong", "--context", "nearest xy", "--evolve-contexts"],
+    ),
+    "cgp-auto-generic": (
+        "the `strong` preset, contextual GP with evolved generic contexts (specialization"
+        " from mutants)",
+        ["--preset", "strong", "--context", "nearest generic", "--evolve-contexts"],
+    ),
     "strong-3maps": (
         "the `strong` preset trained on `paper`, `bunker` and `corridors` (tested on `paper`)",
         ["--preset", "strong", "--map", "paper,bunker,corridors"],
