@@ -10,18 +10,12 @@ in the same order of random draws: placement; DO random-mode draws as the
 program reaches them; the good soldier's hit roll, then the bad soldier's.
 The SplitMix64 stream of :mod:`soldier_deap.rng` is repeated on ``uint64``.
 
-Tuples the kernels take (built by :mod:`.play` and :mod:`.lower`):
-
-- ``prog = (code int32 [M, 4], consts float64 [K], gene_entry int64 [G], gene_start int64 [I+1])``
-- ``sel = (kind int64 [I], space int64 [I], points float64 [P], point_start int64 [I],
-  scales float64 [S], scale_start int64 [I], room_gene int64 [R], room_start int64 [I])``
-- ``tab = (cell_xy, sees, toward, wall_dist, ray_cell, step_to, next_step, safe_cell,
-  hidden_start, hidden_cells, looks)``: the arena's tables (see
-  :class:`~soldier_deap.arena.Arena`) and ``looks bool [n, 8, n]``,
-  ``looks[b, f, g] = sees[f, g, b]``: the bad soldier's cell is fixed for a
-  battle, so the good soldier's looks at it read one small block of memory.
-- ``rl = (steps, registers, stack_size, hit_base, hit_slope, hit_floor, injured_factor,
-  moving_factor)``: ints, then floats.
+The named tuples the kernels take (:mod:`.arrays`, built by :mod:`.play` and
+:mod:`.lower`): ``prog`` a :class:`~.arrays.ProgramArrays`, ``sel`` a
+:class:`~.arrays.SelectorArrays`, ``tab`` a :class:`~.arrays.TableArrays` (the
+arena's tables and ``looks bool [n, 8, n]``, ``looks[b, f, g] = sees[f, g, b]``:
+the bad soldier's cell is fixed for a battle, so the good soldier's looks at it
+read one small block of memory), ``rl`` a :class:`~.arrays.RuleNumbers`.
 """
 
 import math
@@ -78,15 +72,30 @@ def distance(cell_xy, a, b):
 @njit_inline
 def hit_probability(rl, d, shooter_injured, target_moving):
     """``Rules.hit_probability`` with its floating-point operations in the same order."""
-    p = rl[5]
-    v = rl[3] - rl[4] * d
+    p = rl.hit_floor
+    v = rl.hit_base - rl.hit_slope * d
     if v > p:  # Python's max(floor, v) keeps the first of equals
         p = v
     if shooter_injured:
-        p = p * rl[6]
+        p = p * rl.injured_factor
     if target_moving:
-        p = p * rl[7]
+        p = p * rl.moving_factor
     return p
+
+
+@njit_inline
+def look(gview, gface, gcell, bcell, bface, cell_xy, regs):
+    """The good soldier looks (RULES 4): return whether it sees the enemy.
+
+    If it does, ``regs[0:3]`` take the enemy's x, y and facing. ``gview[f, g]``:
+    from cell ``g``, facing ``f``, the good soldier sees the enemy.
+    """
+    if not gview[gface - 1, gcell]:
+        return False
+    regs[0] = np.float64(cell_xy[bcell, 0])
+    regs[1] = np.float64(cell_xy[bcell, 1])
+    regs[2] = np.float64(bface)
+    return True
 
 
 @njit_inline
@@ -119,14 +128,14 @@ def stack_push(stk, sstart, slen, s, cell):
 def select_gene(sel, ind, tab, m, gcell, gface, ghealth, seen, hurt_it, ecell, bcell, bface,
                 heard_step, t, n_ihb, n_iwg, genes):  # fmt: skip
     """Gene (0-based within the individual) the selector of ``ind`` picks now (contexts.py)."""
-    kind = sel[0][ind]
+    kind = sel.kind[ind]
     if kind == contexts.SELECT_FIRST:
         return 0
-    cell_xy, sees, wall_dist = tab[0], tab[1], tab[3]
+    cell_xy, sees, wall_dist = tab.cell_xy, tab.sees, tab.wall_dist
     good_sees = sees[gface - 1, gcell, bcell]
     recent = t - heard_step <= RECENT
     if kind == contexts.SELECT_ROOM:
-        return sel[6][sel[7][ind] + gcell]
+        return sel.room_gene[sel.room_start[ind] + gcell]
     if kind == contexts.SELECT_STAGE:
         if good_sees and sees[bface - 1, bcell, gcell]:
             return 0
@@ -138,7 +147,7 @@ def select_gene(sel, ind, tab, m, gcell, gface, ghealth, seen, hurt_it, ecell, b
     m[0] = np.float64(cell_xy[gcell, 0])
     m[1] = np.float64(cell_xy[gcell, 1])
     dims = 2
-    if sel[1][ind] == contexts.SPACE_GENERIC:
+    if sel.space[ind] == contexts.SPACE_GENERIC:
         dims = 20
         m[2] = np.float64(gface)
         m[3] = 1.0 if ghealth == INJURED else 0.0
@@ -152,7 +161,7 @@ def select_gene(sel, ind, tab, m, gcell, gface, ghealth, seen, hurt_it, ecell, b
             m[10 + r] = np.float64(wall_dist[gcell, (gface - 1 + r) & 7])
         m[18] = np.float64(n_ihb)
         m[19] = np.float64(n_iwg)
-    points, p0, scales, s0 = sel[2], sel[3][ind], sel[4], sel[5][ind]
+    points, p0, scales, s0 = sel.points, sel.point_start[ind], sel.scales, sel.scale_start[ind]
     best, best_gene = 0.0, 0
     for g in range(genes):
         total = 0.0
@@ -173,16 +182,18 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
     ``out[j]`` is ``int16 [5]`` (:data:`OUT_COLUMNS`). When ``counting``,
     ``icount int64 [M]`` gains one per executed code row.
     """
-    rows, consts, gene_entry, gene_start = prog
-    code = rows.reshape(rows.size)  # flat, C order: row pc is code[4 * pc : 4 * pc + 4]
-    cell_xy, sees, toward, wall_dist, ray_cell, step_to, next_step, safe_cell = tab[:8]
-    hidden_start, hidden_cells, looks = tab[8], tab[9], tab[10]
-    steps = rl[0]
+    consts, gene_entry, gene_start = prog.consts, prog.gene_entry, prog.gene_start
+    code = prog.code.reshape(prog.code.size)  # flat, C order: row pc is code[4 * pc : 4 * pc + 4]
+    cell_xy, sees, toward, wall_dist = tab.cell_xy, tab.sees, tab.toward, tab.wall_dist
+    ray_cell, step_to, next_step = tab.ray_cell, tab.step_to, tab.next_step
+    safe_cell = tab.safe_cell
+    hidden_start, hidden_cells, looks = tab.hidden_start, tab.hidden_cells, tab.looks
+    steps = rl.steps
     n = cell_xy.shape[0]
     vstack = np.zeros(value_depth, dtype=np.float64)
     cstack = np.zeros(L.CALL_DEPTH, dtype=np.int64)
-    regs = np.zeros(rl[1], dtype=np.float64)
-    stk = np.zeros((2, rl[2]), dtype=np.int64)
+    regs = np.zeros(rl.registers, dtype=np.float64)
+    stk = np.zeros((2, rl.stack_size), dtype=np.int64)
     sstart = np.zeros(2, dtype=np.int64)
     slen = np.zeros(2, dtype=np.int64)
     m = np.zeros(20, dtype=np.float64)
@@ -219,14 +230,10 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
         t = 0
         while t < steps:
             t += 1
-            if gview[gface - 1, gcell]:  # the look at the start of the run
-                seen = True
-                ecell = bcell
-                regs[0] = np.float64(cell_xy[bcell, 0])
-                regs[1] = np.float64(cell_xy[bcell, 1])
-                regs[2] = np.float64(bface)
+            if look(gview, gface, gcell, bcell, bface, cell_xy, regs):  # at the run's start
+                seen, ecell = True, bcell
             gene = 0
-            if genes > 1 or sel[0][ind] != contexts.SELECT_FIRST:
+            if genes > 1 or sel.kind[ind] != contexts.SELECT_FIRST:
                 gene = select_gene(sel, ind, tab, m, gcell, gface, ghealth, seen, hurt_it,
                                    ecell, bcell, bface, heard_step, t, slen[0], slen[1],
                                    genes)  # fmt: skip
@@ -321,12 +328,8 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                         if dest != NO_CELL and dest != gcell:
                             gface = np.int64(toward[gcell, dest])
                     v = 0.0
-                    if gview[gface - 1, gcell]:  # the look after every turn node
-                        seen = True
-                        ecell = bcell
-                        regs[0] = np.float64(cell_xy[bcell, 0])
-                        regs[1] = np.float64(cell_xy[bcell, 1])
-                        regs[2] = np.float64(bface)
+                    if look(gview, gface, gcell, bcell, bface, cell_xy, regs):  # after a turn
+                        seen, ecell = True, bcell
                         v = 1.0
                     vstack[sp] = v
                     sp += 1

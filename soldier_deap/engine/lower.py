@@ -39,6 +39,7 @@ from deap import gp
 
 from soldier_deap import codes, contexts
 from soldier_deap.engine import jit
+from soldier_deap.engine.arrays import ProgramArrays, SelectorArrays
 from soldier_deap.engine.jit import njit
 from soldier_deap.programs import sets
 
@@ -392,12 +393,14 @@ class Pack:
 
     def program_arrays(self):
         """The kernel's program tuple ``(code, consts, gene_entry, gene_start)``."""
-        return self.code, self.consts, self.gene_entry, self.gene_start
+        return ProgramArrays(self.code, self.consts, self.gene_entry, self.gene_start)
 
     def selector_arrays(self):
         """The kernel's selector tuple (see :mod:`.kernels`)."""
-        return (self.sel_kind, self.sel_space, self.points, self.point_start,
-                self.scales, self.scale_start, self.room_gene, self.room_start)  # fmt: skip
+        return SelectorArrays(
+            self.sel_kind, self.sel_space, self.points, self.point_start,
+            self.scales, self.scale_start, self.room_gene, self.room_start,
+        )  # fmt: skip
 
     def node_counts(self, row_counts):
         """Per-node evaluation counts from per-row execution counts.

@@ -24,6 +24,7 @@ from deap import gp
 from soldier_deap import contexts, rng, scores
 from soldier_deap.arena.tables import TABLE_DTYPES
 from soldier_deap.engine import jit, kernels
+from soldier_deap.engine.arrays import RuleNumbers, TableArrays
 from soldier_deap.engine.lower import Pack, distinct, lower_many, pack
 from soldier_deap.programs.parse import parse_program
 from soldier_deap.programs.sets import get_pset
@@ -53,15 +54,17 @@ def kernel_tables(arena) -> tuple:
     if key not in _TABLE_CACHE:
         tables = tuple(_canonical(getattr(arena, name), TABLE_DTYPES[name]) for name in _TABLES)
         looks = _canonical(np.transpose(arena.sees, (2, 0, 1)), TABLE_DTYPES["sees"])
-        _TABLE_CACHE[key] = (*tables, looks)
+        _TABLE_CACHE[key] = TableArrays(*tables, looks)
     return _TABLE_CACHE[key]
 
 
 def kernel_rules(rules: Rules) -> tuple:
     """``rules`` as the kernel's ``rl`` tuple: three ``int`` then five ``float``."""
-    return (int(rules.steps), int(rules.registers), int(rules.stack_size),
-            float(rules.hit_base), float(rules.hit_slope), float(rules.hit_floor),
-            float(rules.injured_factor), float(rules.moving_factor))  # fmt: skip
+    return RuleNumbers(
+        int(rules.steps), int(rules.registers), int(rules.stack_size),
+        float(rules.hit_base), float(rules.hit_slope), float(rules.hit_floor),
+        float(rules.injured_factor), float(rules.moving_factor),
+    )  # fmt: skip
 
 
 def _seed_mix(seed: int) -> np.uint64:
