@@ -172,103 +172,6 @@ def select_gene(sel, ind, tab, m, gcell, gface, ghealth, seen, hurt_it, ecell, b
     return best_gene
 
 
-@njit_inline
-def place(state, hidden_start, hidden_cells):
-    """Placement (RULES 5): ``(state, bad cell, bad facing, good cell, good facing)``.
-
-    The bad soldier's cell (drawn again while it has no hidden cell), its
-    facing, the good soldier's cell among the cells hidden from it, its facing;
-    ``state`` is the battle's stream, moved on by the draws.
-    """
-    n = hidden_start.shape[0] - 1
-    while True:
-        state += GOLDEN
-        bcell = below(mix64(state), n)
-        if hidden_start[bcell + 1] > hidden_start[bcell]:
-            break
-    state += GOLDEN
-    bface = 1 + below(mix64(state), 8)
-    h0 = np.int64(hidden_start[bcell])
-    state += GOLDEN
-    gcell = np.int64(hidden_cells[h0 + below(mix64(state), hidden_start[bcell + 1] - h0)])
-    state += GOLDEN
-    gface = 1 + below(mix64(state), 8)
-    return state, bcell, bface, gcell, gface
-
-
-@njit_inline
-def condition(cond, threshold, tab, gcell, gface, ghealth, seen, hurt_it, bcell, bface, stk,
-              sstart, slen):  # fmt: skip
-    """The truth of a program's condition ``cond`` (``lower.C_*``; RULES 7's IF nodes)."""
-    sees, cell_xy = tab.sees, tab.cell_xy
-    if cond == L.C_SEES:
-        return tab.looks[bcell, gface - 1, gcell]
-    if cond == L.C_HURT:
-        return ghealth == INJURED
-    if cond == L.C_SEEN:
-        return seen
-    if cond == L.C_HURT_IT:
-        return hurt_it
-    if cond == L.C_WE_SEE:
-        return sees[gface - 1, gcell, bcell] and sees[bface - 1, bcell, gcell]
-    if cond == L.C_X_GT:
-        return cell_xy[gcell, 0] > threshold
-    if cond == L.C_Y_GT:
-        return cell_xy[gcell, 1] > threshold
-    top = stack_top(stk, sstart, slen, L.IWG if cond == L.C_IWG_CLOSE else L.IHB)
-    return top != NO_CELL and distance(cell_xy, gcell, top) < 2.0
-
-
-@njit_inline
-def move_target(action, acell, tab, gcell, gface, last_left, bcell, stk, sstart, slen):
-    """The cell the good soldier's ``action`` moves to, or -1 if no legal move (RULES 5).
-
-    Judged on the cells at the start of the step; ``acell`` is the typed
-    set's MOVE_TO cell.
-    """
-    target = NO_CELL
-    if codes.MOVE_FORWARD <= action <= codes.MOVE_RIGHT:
-        turn = 0
-        if action == codes.MOVE_BACKWARD:
-            turn = 4
-        elif action == codes.MOVE_LEFT:
-            turn = 6
-        elif action == codes.MOVE_RIGHT:
-            turn = 2
-        target = np.int64(tab.step_to[gcell, (gface - 1 + turn) & 7])
-    elif action == codes.UNDO_MOVE:
-        target = last_left
-    elif action >= codes.MOVE_TO_IHB:
-        dest = acell
-        if action == codes.MOVE_TO_IHB:
-            dest = stack_top(stk, sstart, slen, L.IHB)
-        elif action == codes.MOVE_TO_IWG:
-            dest = stack_top(stk, sstart, slen, L.IWG)
-        if dest != NO_CELL and dest != gcell:
-            target = np.int64(tab.step_to[gcell, tab.next_step[gcell, dest] - 1])
-    if target == bcell:
-        return NO_CELL
-    return target
-
-
-@njit_inline
-def shots(state, rl, cell_xy, good_aims, bad_shoots, gcell, bcell, ghealth, bhealth, moving):
-    """The shots of a step (RULES 5): ``(state, good hit, bad hit)``.
-
-    A shooter that sees its target draws one roll, the good soldier's first.
-    """
-    good_hit, bad_hit = False, False
-    if good_aims:
-        p = hit_probability(rl, distance(cell_xy, gcell, bcell), ghealth == INJURED, False)
-        state += GOLDEN
-        good_hit = uniform(mix64(state)) < p
-    if bad_shoots:
-        p = hit_probability(rl, distance(cell_xy, bcell, gcell), bhealth == INJURED, moving)
-        state += GOLDEN
-        bad_hit = uniform(mix64(state)) < p
-    return state, good_hit, bad_hit
-
-
 @njit
 def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, blocks, value_depth,
                counting, icount, out):  # fmt: skip
@@ -282,7 +185,8 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
     consts, gene_entry, gene_start = prog.consts, prog.gene_entry, prog.gene_start
     code = prog.code.reshape(prog.code.size)  # flat, C order: row pc is code[4 * pc : 4 * pc + 4]
     cell_xy, sees, toward, wall_dist = tab.cell_xy, tab.sees, tab.toward, tab.wall_dist
-    ray_cell, safe_cell = tab.ray_cell, tab.safe_cell
+    ray_cell, step_to, next_step = tab.ray_cell, tab.step_to, tab.next_step
+    safe_cell = tab.safe_cell
     hidden_start, hidden_cells, looks = tab.hidden_start, tab.hidden_cells, tab.looks
     steps = rl.steps
     n = cell_xy.shape[0]
@@ -298,7 +202,20 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
         ind = who[job // battles]
         index = first + job % battles
         state = mix64(seed_mix + np.uint64(index))
-        state, bcell, bface, gcell, gface = place(state, hidden_start, hidden_cells)
+        # placement: the bad soldier's cell (again while it has no hidden cell), its facing,
+        # the good soldier's cell among the hidden ones, its facing
+        while True:
+            state += GOLDEN
+            bcell = below(mix64(state), n)
+            if hidden_start[bcell + 1] > hidden_start[bcell]:
+                break
+        state += GOLDEN
+        bface = 1 + below(mix64(state), 8)
+        h0 = np.int64(hidden_start[bcell])
+        state += GOLDEN
+        gcell = np.int64(hidden_cells[h0 + below(mix64(state), hidden_start[bcell + 1] - h0)])
+        state += GOLDEN
+        gface = 1 + below(mix64(state), 8)
         gview = looks[bcell]  # gview[f, g]: the good soldier at g facing f sees the bad one
         ghealth, bhealth = 0, 0
         seen, hurt_it = False, False
@@ -331,10 +248,26 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                     sp += 1
                     pc += 1
                 elif op == L.JNC or op == L.COND:
-                    yes = condition(
-                        code[4 * pc + 1], code[4 * pc + 2], tab, gcell, gface, ghealth, seen,
-                        hurt_it, bcell, bface, stk, sstart, slen,
-                    )  # fmt: skip
+                    cond = code[4 * pc + 1]
+                    if cond == L.C_SEES:
+                        yes = gview[gface - 1, gcell]
+                    elif cond == L.C_HURT:
+                        yes = ghealth == INJURED
+                    elif cond == L.C_SEEN:
+                        yes = seen
+                    elif cond == L.C_HURT_IT:
+                        yes = hurt_it
+                    elif cond == L.C_WE_SEE:
+                        yes = sees[gface - 1, gcell, bcell] and sees[bface - 1, bcell, gcell]
+                    elif cond == L.C_X_GT:
+                        yes = cell_xy[gcell, 0] > code[4 * pc + 2]
+                    elif cond == L.C_Y_GT:
+                        yes = cell_xy[gcell, 1] > code[4 * pc + 2]
+                    else:
+                        top = stack_top(
+                            stk, sstart, slen, L.IWG if cond == L.C_IWG_CLOSE else L.IHB
+                        )
+                        yes = top != NO_CELL and distance(cell_xy, gcell, top) < 2.0
                     if op == L.COND:
                         vstack[sp] = 1.0 if yes else 0.0
                         sp += 1
@@ -468,26 +401,48 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                     vstack[sp] = v
                     sp += 1
                     pc += 1
-            # 1. decide (the program has run; the bad soldier turns to a shot it heard)
-            target = move_target(
-                action, acell, tab, gcell, gface, last_left, bcell, stk, sstart, slen
-            )
+            # the move the action makes, judged on the cells at the start of the step
+            target = NO_CELL
+            if codes.MOVE_FORWARD <= action <= codes.MOVE_RIGHT:
+                turn = 0
+                if action == codes.MOVE_BACKWARD:
+                    turn = 4
+                elif action == codes.MOVE_LEFT:
+                    turn = 6
+                elif action == codes.MOVE_RIGHT:
+                    turn = 2
+                target = np.int64(step_to[gcell, (gface - 1 + turn) & 7])
+            elif action == codes.UNDO_MOVE:
+                target = last_left
+            elif action >= codes.MOVE_TO_IHB:
+                dest = acell
+                if action == codes.MOVE_TO_IHB:
+                    dest = stack_top(stk, sstart, slen, L.IHB)
+                elif action == codes.MOVE_TO_IWG:
+                    dest = stack_top(stk, sstart, slen, L.IWG)
+                if dest != NO_CELL and dest != gcell:
+                    target = np.int64(step_to[gcell, next_step[gcell, dest] - 1])
+            if target == bcell:
+                target = NO_CELL
             moving = target != NO_CELL
             if bheard != 0:
                 bface = bheard
             bad_shoots = sees[bface - 1, bcell, gcell]
             good_shoots = action == codes.SHOOT
-            # 2. shoot: both at once, the good soldier's roll first
-            state, good_hit, bad_hit = shots(
-                state, rl, cell_xy, good_shoots and gview[gface - 1, gcell], bad_shoots,
-                gcell, bcell, ghealth, bhealth, moving,
-            )  # fmt: skip
+            good_hit, bad_hit = False, False
+            if good_shoots and gview[gface - 1, gcell]:
+                p = hit_probability(rl, distance(cell_xy, gcell, bcell), ghealth == INJURED, False)
+                state += GOLDEN
+                good_hit = uniform(mix64(state)) < p
+            if bad_shoots:
+                p = hit_probability(rl, distance(cell_xy, bcell, gcell), bhealth == INJURED, moving)
+                state += GOLDEN
+                bad_hit = uniform(mix64(state)) < p
             if good_hit:
                 bhealth += 1
                 hurt_it = True
             if bad_hit:
                 ghealth += 1
-            # 3. move, 4. hear
             shot_from = gcell
             if moving and ghealth < DEAD:
                 last_left = gcell
