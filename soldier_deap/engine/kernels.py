@@ -84,21 +84,6 @@ def hit_probability(rl, d, shooter_injured, target_moving):
 
 
 @njit_inline
-def look(gview, gface, gcell, bcell, bface, cell_xy, regs):
-    """The good soldier looks (RULES 4): return whether it sees the enemy.
-
-    If it does, ``regs[0:3]`` take the enemy's x, y and facing. ``gview[f, g]``:
-    from cell ``g``, facing ``f``, the good soldier sees the enemy.
-    """
-    if not gview[gface - 1, gcell]:
-        return False
-    regs[0] = np.float64(cell_xy[bcell, 0])
-    regs[1] = np.float64(cell_xy[bcell, 1])
-    regs[2] = np.float64(bface)
-    return True
-
-
-@njit_inline
 def stack_top(stk, sstart, slen, s):
     """Top cell of stack ``s`` (ring buffer ``stk[s]``), or -1 when empty."""
     if slen[s] == 0:
@@ -230,8 +215,12 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
         t = 0
         while t < steps:
             t += 1
-            if look(gview, gface, gcell, bcell, bface, cell_xy, regs):  # at the run's start
-                seen, ecell = True, bcell
+            if gview[gface - 1, gcell]:  # the look at the start of the run
+                seen = True
+                ecell = bcell
+                regs[0] = np.float64(cell_xy[bcell, 0])
+                regs[1] = np.float64(cell_xy[bcell, 1])
+                regs[2] = np.float64(bface)
             gene = 0
             if genes > 1 or sel.kind[ind] != contexts.SELECT_FIRST:
                 gene = select_gene(sel, ind, tab, m, gcell, gface, ghealth, seen, hurt_it,
@@ -328,8 +317,14 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                         if dest != NO_CELL and dest != gcell:
                             gface = np.int64(toward[gcell, dest])
                     v = 0.0
-                    if look(gview, gface, gcell, bcell, bface, cell_xy, regs):  # after a turn
-                        seen, ecell = True, bcell
+                    if gview[gface - 1, gcell]:  # the look after every turn node
+                        # (written twice, not as an inline helper: benchmarks/kernel.py
+                        # measured helpers in this loop at up to twice the time)
+                        seen = True
+                        ecell = bcell
+                        regs[0] = np.float64(cell_xy[bcell, 0])
+                        regs[1] = np.float64(cell_xy[bcell, 1])
+                        regs[2] = np.float64(bface)
                         v = 1.0
                     vstack[sp] = v
                     sp += 1
