@@ -212,6 +212,47 @@ class Battle:
         )
         return self.stream.uniform() < p, p
 
+    def shots(self, good_aims, bad_aims, good_moving, bad_moving):
+        """Resolve a step's shots at once (RULES 5, step 2); return ``(hit, p, hit, p)``.
+
+        A soldier *aims* when it shoots at a target it sees; each aiming
+        soldier draws one hit roll, the good soldier's first, and a hit costs
+        the target one health. Returns the good soldier's hit and its
+        probability (``None`` without a roll), then the bad soldier's. The
+        PettingZoo environment, whose two soldiers both act, resolves its
+        shots here too.
+        """
+        good, bad = self.good, self.bad
+        good_hit = bad_hit = False
+        good_p = bad_p = None
+        if good_aims:
+            good_hit, good_p = self._hit(
+                good.cell, bad.cell, good.health == codes.INJURED, bad_moving
+            )
+        if bad_aims:
+            bad_hit, bad_p = self._hit(
+                bad.cell, good.cell, bad.health == codes.INJURED, good_moving
+            )
+        if good_hit:
+            bad.health += 1
+        if bad_hit:
+            good.health += 1
+        return good_hit, good_p, bad_hit, bad_p
+
+    @staticmethod
+    def move(soldier, target):
+        """Make a living soldier's legal move (RULES 5, step 3); return whether it moved.
+
+        ``target`` is the cell :meth:`_move_target` judged legal at the start
+        of the step, or no cell.
+        """
+        if target == codes.NO_CELL or soldier.health >= codes.DEAD:
+            return False
+        soldier.last_left = soldier.cell
+        soldier.cell = target
+        soldier.visited.add(target)
+        return True
+
     def step(self, events=True):
         """Play step ``self.t + 1``; return its events as a dict (``None`` if not ``events``).
 
@@ -229,26 +270,12 @@ class Battle:
         bad_shoots = bool(arena.sees[bad.facing - 1, bad.cell, good.cell])
         good_shoots = action == codes.SHOOT
         # 2. shoot: both shots at once, good's roll first
-        good_hit = bad_hit = False
-        good_p = bad_p = None
         good_aimed = good_shoots and self.good_sees()
-        if good_aimed:
-            good_hit, good_p = self._hit(good.cell, bad.cell, good.health == codes.INJURED, False)
-        if bad_shoots:
-            bad_hit, bad_p = self._hit(
-                bad.cell, good.cell, bad.health == codes.INJURED, good_moving
-            )
-        if good_hit:
-            bad.health += 1
-            good.hurt_it = True
-        if bad_hit:
-            good.health += 1
+        good_hit, good_p, bad_hit, bad_p = self.shots(good_aimed, bad_shoots, good_moving, False)
+        good.hurt_it = good.hurt_it or good_hit
         # 3. move
         shot_from = good.cell
-        if good_moving and good.health < codes.DEAD:
-            good.last_left = good.cell
-            good.cell = target
-            good.visited.add(target)
+        moved = self.move(good, target)
         # 4. hear
         bad.heard_direction = int(arena.toward[bad.cell, shot_from]) if good_shoots else 0
         if bad_shoots:
@@ -260,7 +287,7 @@ class Battle:
             "step": self.t,
             "gene": self.gene,
             "action": codes.ACTION_NAMES[action],
-            "moved": good_moving and good.health < codes.DEAD,
+            "moved": moved,
             "good_shot": good_shoots,
             "bad_shot": bad_shoots,
             "good_hit": good_hit,

@@ -88,11 +88,6 @@ class SoldierParallelEnv(ParallelEnv):
         action, cell = view._good_decides()
         return action, view._move_target(action, cell)
 
-    def _p(self, shooter, target, target_moving):
-        """The hit probability of ``shooter``'s shot at ``target`` (RULES 5)."""
-        distance = self.arena.distance(shooter.cell, target.cell)
-        return self.rules.hit_probability(distance, shooter.health == codes.INJURED, target_moving)
-
     def step(self, actions):
         """Play one battle step.
 
@@ -133,27 +128,15 @@ class SoldierParallelEnv(ParallelEnv):
         if good_target == bad_target != codes.NO_CELL:
             good_target = bad_target = codes.NO_CELL
         good_shoots, bad_shoots = good_action == codes.SHOOT, bad_action == codes.SHOOT
-        good_hit = bad_hit = False
-        good_p = bad_p = None
-        if good_shoots and b.good_sees():
-            good_p = self._p(good, bad, bad_target != codes.NO_CELL)
-            good_hit = b.stream.uniform() < good_p
-        if bad_shoots and b.bad_sees():
-            bad_p = self._p(bad, good, good_target != codes.NO_CELL)
-            bad_hit = b.stream.uniform() < bad_p
-        if good_hit:
-            bad.health += 1
-            good.hurt_it = True
-        if bad_hit:
-            good.health += 1
-            bad.hurt_it = True
+        # the engine's own shots and moves (reference.Battle), for two soldiers that both act
+        good_hit, good_p, bad_hit, bad_p = b.shots(
+            good_shoots and b.good_sees(), bad_shoots and b.bad_sees(),
+            good_target != codes.NO_CELL, bad_target != codes.NO_CELL,
+        )  # fmt: skip
+        good.hurt_it = good.hurt_it or good_hit
+        bad.hurt_it = bad.hurt_it or bad_hit
         shot_from = {"good": good.cell, "bad": bad.cell}
-        moved = {}
-        for agent, soldier, target in (("good", good, good_target), ("bad", bad, bad_target)):
-            moved[agent] = target != codes.NO_CELL and soldier.health < codes.DEAD
-            if moved[agent]:
-                soldier.last_left, soldier.cell = soldier.cell, target
-                soldier.visited.add(target)
+        moved = {"good": b.move(good, good_target), "bad": b.move(bad, bad_target)}
         for listener, shooter, shoots in (
             ("bad", "good", good_shoots),
             ("good", "bad", bad_shoots),
