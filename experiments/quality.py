@@ -51,6 +51,10 @@ def parse_args(argv=None):
     parser.add_argument("--set", dest="set_name", default="stack", help="primitive set")
     parser.add_argument("--map", default="paper", help="the training map")
     parser.add_argument("--test-battles", type=positive_int, default=400_000)
+    parser.add_argument(
+        "--engagement-battles", type=positive_int, default=study.ENGAGEMENT_BATTLES,
+        help="test battles replayed (reference engine) to see how a champion's fights begin",
+    )  # fmt: skip
     parser.add_argument("--reference", default="paper", help="configuration compared with")
     parser.add_argument("--out", default=os.path.join("runs", "quality"))
     parser.add_argument("--report", default=None, help="the report (default OUT/report.md)")
@@ -118,11 +122,17 @@ def ensure_run(name, seed, args, command):
 
 
 def generalize(name, seed, args):
-    """Test the run's champion on every shipped map (``generalization.json``); return it."""
+    """Test the run's champion on every shipped map (``generalization.json``); return it.
+
+    Also replays ``--engagement-battles`` of its test battles to see how its
+    fights begin (``engagements.json``, :func:`study.write_engagements`).
+    """
     folder = study.run_folder(args.out, name, seed)
     if not os.path.exists(os.path.join(folder, "test.json")):
         return techniques.read_json(os.path.join(folder, FILE)) or {}
-    return test_on_maps(folder, shipped_maps(), args.test_battles, 0)[0]
+    tested = test_on_maps(folder, shipped_maps(), args.test_battles, 0)[0]
+    study.write_engagements(folder, args.engagement_battles)  # how its fights begin
+    return tested
 
 
 def budget_text(args):

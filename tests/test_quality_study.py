@@ -14,6 +14,7 @@ def tiny(tmp_path):
     return [
         "--configs", "paper", "wins-lexicase", "--seeds", "3", "4", "5", "--population", "10",
         "--generations", "2", "--battles", "8", "--test-battles", "1000",
+        "--engagement-battles", "40",
         "--out", str(tmp_path / "runs"), "--report", str(tmp_path / "quality.md"), "--quiet",
     ]  # fmt: skip
 
@@ -53,6 +54,15 @@ def test_the_study_runs_resumes_and_reports_its_own_runs(tmp_path, capsys):
             general["maps"]["paper"]["test"]["success"]
             == json.loads((folder / "test.json").read_text())["test"]["success"]
         )
+    # how each champion's fights begin: the files, and the report's row from them
+    unseen = []
+    for folder in sorted((tmp_path / "runs" / "paper").glob("seed-*")):
+        met = json.loads((folder / "engagements.json").read_text())
+        assert met["battles"] == 40 and sum(o["battles"] for o in met["openings"].values()) == 40
+        unseen.append(met["openings"]["good first"]["battles"] / 40)
+    table = report[report.index("How the champions' fights begin") :]
+    paper_row = next(line for line in table.splitlines() if line.startswith("| `paper`"))
+    assert paper_row.split("|")[2].strip() == spread(unseen)
     # the same command again finds everything done: nothing is evolved again
     assert quality.main(tiny(tmp_path)) == 0
     assert "== " not in capsys.readouterr().out

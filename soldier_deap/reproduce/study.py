@@ -19,7 +19,7 @@ from datetime import datetime, timezone
 
 import numpy as np
 
-from soldier_deap.atomic import write_text
+from soldier_deap.atomic import write_json, write_text
 from soldier_deap.reproduce import techniques
 from soldier_deap.reproduce.techniques import RATES, read_json, read_log
 
@@ -112,6 +112,40 @@ CONFIGS = {
 """Configuration name -> ``(description, run options)``."""
 
 
+ENGAGEMENTS_FILE = "engagements.json"
+"""How a run's champion's fights begin (:func:`write_engagements`), in its folder."""
+
+ENGAGEMENT_BATTLES = 1000
+"""Test battles replayed by the reference engine for a champion's engagements."""
+
+
+def write_engagements(folder, battles=ENGAGEMENT_BATTLES, seed=0):
+    """Write ``folder/engagements.json`` for ``folder/best.txt`` unless it is there; return it.
+
+    The file holds :func:`soldier_deap.review.engagements.engagements` of
+    ``battles`` test battles (test seed ``seed``) on the ``paper`` map, each
+    opening's distances summed up as their count and mean.
+    """
+    path = os.path.join(folder, ENGAGEMENTS_FILE)
+    done = read_json(path)
+    if done and done.get("battles") == battles and done.get("seed") == seed:
+        return done
+    from soldier_deap.arena import get_arena
+    from soldier_deap.programs.files import load_behaviour
+    from soldier_deap.review.engagements import engagements
+
+    summary = engagements(load_behaviour(os.path.join(folder, "best.txt")), get_arena(),
+                          seed, battles)  # fmt: skip
+    openings = {}
+    for name, row in summary.items():
+        distances = row.pop("distances")
+        row["mean_distance"] = sum(distances) / len(distances) if distances else None
+        openings[name] = row
+    data = {"battles": battles, "seed": seed, "map": "paper", "openings": openings}
+    write_json(path, data)
+    return data
+
+
 def run_folder(out, name, seed):
     """The folder of configuration ``name``'s run with ``seed``."""
     return os.path.join(out, name, f"seed-{seed}")
@@ -135,7 +169,8 @@ def load_study(out, names):
             general = read_json(os.path.join(folder, "generalization.json")) or {}
             found[name].append(
                 dict(folder=folder, seed=study["seed"], study=study, test=test,
-                     log=read_log(folder), maps=general.get("maps", {}))
+                     log=read_log(folder), maps=general.get("maps", {}),
+                     engagements=read_json(os.path.join(folder, ENGAGEMENTS_FILE)))
             )  # fmt: skip
         found[name].sort(key=lambda r: r["seed"])
     return found
@@ -169,6 +204,12 @@ def study_rows(found, reference):
                     rate = entry["test"]["success"]["rate"]
                     row["maps"].setdefault(map_name, []).append(rate)
         row["generations"] = float(np.median([r["test"].get("generations", 0) for r in records]))
+        met = [r["engagements"] for r in records if r["engagements"]]
+        first = [e["openings"]["good first"] for e in met]
+        row["engagement_battles"] = sorted({e["battles"] for e in met})
+        row["unseen_share"] = [o["battles"] / e["battles"] for o, e in zip(first, met, strict=True)]
+        row["unseen_distance"] = [o["mean_distance"] for o in first if o["battles"]]
+        row["unseen_success"] = [o["win"] / o["battles"] for o in first if o["battles"]]
         rows.append(row)
     comparisons = {c["name"]: c for c in techniques.compare(found, reference)}
     for row in rows:
@@ -226,6 +267,29 @@ def markdown(rows, reference, budget, command, notes="", test_battles=400_000):
         for row in rows:
             cells = [techniques.spread(row["maps"].get(m, [])) for m in maps]
             lines.append(f"| `{row['name']}` | " + " | ".join(cells) + " |")
+    replayed = sorted({b for row in rows for b in row.get("engagement_battles", [])})
+    if replayed:
+        lines += [
+            "",
+            "How the champions' fights begin (`soldier-deap show BEST --engagements"
+            f" {'/'.join(map(str, replayed))}`, test seed 0, `paper`): the share of battles"
+            " whose first aimed shot was the good soldier's while the enemy did not see it,"
+            " that shot's mean distance in cells, and the success of those battles (median"
+            " (min-max)):",
+            "",
+            "| configuration | unseen first shot | its distance | success after it |",
+            "|---|---|---|---|",
+        ]
+        for row in rows:
+            distance = row["unseen_distance"]
+            distance = (
+                f"{np.median(distance):.1f} ({min(distance):.1f}-{max(distance):.1f})"
+                if distance else "--"
+            )  # fmt: skip
+            lines.append(
+                f"| `{row['name']}` | {techniques.spread(row['unseen_share'])} | {distance} |"
+                f" {techniques.spread(row['unseen_success'])} |"
+            )
     lines += ["", f"Reproduce: `{command}`", ""]
     if notes:
         lines += [notes, ""]
