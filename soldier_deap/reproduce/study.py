@@ -82,6 +82,10 @@ CONFIGS = {
         "the `strong` preset with both: the smallest of full ties, a draw above a loss",
         ["--preset", "strong", "--lexicase-ties", "smallest", "--cases", "survive"],
     ),
+    "strong-2000": (
+        "the `strong` preset with the paper's population of 2,000",
+        ["--preset", "strong", "--population", "2000"],
+    ),
     "strong-typed": (
         "the `strong` preset with the strongly typed set (its ENEMY_POSITION, DISTANCE_TO and"
         " MOVE_TO make walking up to the enemy before the first shot a small subtree)",
