@@ -32,6 +32,11 @@ def _wins(*options):
     return ["--preset", "paper", "--fitness", "staged-wins", *options]
 
 
+def _strong(*options):
+    # the default preset's settings with ``options``
+    return ["--preset", "strong", *options]
+
+
 CONFIGS = {
     "paper": ("the paper's settings: staged fitness, tournaments of 2", ["--preset", "paper"]),
     "wins": ("staged-wins fitness (find, then win), tournaments of 2", _wins()),
@@ -68,49 +73,49 @@ CONFIGS = {
         "staged-wins fitness, lexicase selection within 4 islands",
         _wins("--selection", "lexicase", "--islands", "4"),
     ),
-    "strong": ("the `strong` preset (the default)", ["--preset", "strong"]),
+    "strong": ("the `strong` preset (the default)", _strong()),
     "strong-small": (
         "the `strong` preset, lexicase picking the smallest of the individuals tied on every"
         " battle (bloat control)",
-        ["--preset", "strong", "--lexicase-ties", "smallest"],
+        _strong("--lexicase-ties", "smallest"),
     ),
     "strong-survive": (
         "the `strong` preset, lexicase's case scores ranking a draw above a loss",
-        ["--preset", "strong", "--cases", "survive"],
+        _strong("--cases", "survive"),
     ),
     "strong-small-survive": (
         "the `strong` preset with both: the smallest of full ties, a draw above a loss",
-        ["--preset", "strong", "--lexicase-ties", "smallest", "--cases", "survive"],
+        _strong("--lexicase-ties", "smallest", "--cases", "survive"),
     ),
     "strong-2000": (
         "the `strong` preset with the paper's population of 2,000",
-        ["--preset", "strong", "--population", "2000"],
+        _strong("--population", "2000"),
     ),
     "strong-typed": (
         "the `strong` preset with the strongly typed set (its ENEMY_POSITION, DISTANCE_TO and"
         " MOVE_TO make walking up to the enemy before the first shot a small subtree)",
-        ["--preset", "strong", "--set", "typed"],
+        _strong("--set", "typed"),
     ),
-    "cgp-rooms": (
-        "the `strong` preset, contextual GP with the rooms as contexts",
-        ["--preset", "strong", "--context", "rooms"],
-    ),
-    "cgp-stages": (
-        "the `strong` preset, contextual GP with the stages of a fight as contexts",
-        ["--preset", "strong", "--context", "stages"],
-    ),
-    "cgp-auto-xy": (
-        "the `strong` preset, contextual GP with evolved xy contexts (specialization from mutants)",
-        ["--preset", "strong", "--context", "nearest xy", "--evolve-contexts"],
-    ),
-    "cgp-auto-generic": (
-        "the `strong` preset, contextual GP with evolved generic contexts (specialization"
-        " from mutants)",
-        ["--preset", "strong", "--context", "nearest generic", "--evolve-contexts"],
-    ),
+    **{
+        f"cgp-{name}": (
+            f"the `strong` preset, contextual GP with {what}",
+            _strong("--context", context, *(["--evolve-contexts"] if evolve else [])),
+        )
+        for name, what, context, evolve in (
+            ("rooms", "the rooms as contexts", "rooms", False),
+            ("stages", "the stages of a fight as contexts", "stages", False),
+            ("auto-xy", "evolved xy contexts (specialization from mutants)", "nearest xy", True),
+            (
+                "auto-generic",
+                "evolved generic contexts (specialization from mutants)",
+                "nearest generic",
+                True,
+            ),
+        )
+    },
     "strong-3maps": (
         "the `strong` preset trained on `paper`, `bunker` and `corridors` (tested on `paper`)",
-        ["--preset", "strong", "--map", "paper,bunker,corridors"],
+        _strong("--map", "paper,bunker,corridors"),
     ),
 }
 """Configuration name -> ``(description, run options)``."""
