@@ -43,8 +43,9 @@ def selLexicase(individuals, k, ties="random"):  # noqa: N802 - DEAP's naming
     the global ``random``.
 
     Args:
-        individuals: A list of evaluated individuals with ``cases`` (and a
-            ``len``, the program's size, for ``ties="smallest"``).
+        individuals: A list of evaluated individuals with ``cases``: programs
+            (their ``len`` is their size for ``ties="smallest"``) or contextual
+            individuals (lists of genes with a ``tree`` each: the genes' nodes).
         k: How many to select (with replacement).
         ties: A name of :data:`TIES`.
 
@@ -187,12 +188,19 @@ def _distinct_rows(individuals):
 _LAST = {}
 
 
+def _size(individual):
+    # nodes: of the program, or of all the genes of a contextual individual
+    if len(individual) and hasattr(individual[0], "tree"):
+        return sum(len(gene.tree) for gene in individual)
+    return len(individual)
+
+
 def _smallest(individuals, members):
     # each group cut to its members of the fewest nodes, kept with the grouping
     if _LAST.get("smallest_of") is not members:
         smallest = []
         for group in members:
-            sizes = np.fromiter((len(individuals[int(i)]) for i in group), np.int64, len(group))
+            sizes = np.fromiter((_size(individuals[int(i)]) for i in group), np.int64, len(group))
             smallest.append(group[sizes == sizes.min()])
         _LAST.update(smallest_of=members, smallest=smallest)
     return _LAST["smallest"]

@@ -145,6 +145,23 @@ def test_lexicase_smallest_ties_pick_only_the_smallest_of_a_full_tie():
         GPConfig(lexicase_ties="largest")
 
 
+def test_lexicase_smallest_ties_count_the_nodes_of_every_gene():
+    from soldier_deap.genes import Gene
+
+    class Genes(list):
+        """A contextual individual: genes, and case scores."""
+
+    def individual(name, sizes):
+        ind = Genes(Gene(None, [0] * size) for size in sizes)
+        ind.name, ind.cases = name, np.zeros(6, dtype=np.int8)
+        return ind
+
+    # one gene of 9 nodes against three genes of 2: the three genes are smaller in all
+    people = [individual(0, [9]), individual(1, [2, 2, 2]), individual(2, [3, 3, 3])]
+    random.seed(5)
+    assert {p.name for p in selLexicase(people, 30, ties="smallest")} == {1}
+
+
 def test_demes_cut_the_population_into_contiguous_near_equal_parts():
     parts = demes(10, 3)
     assert [list(p) for p in parts] == [[0, 1, 2, 3], [4, 5, 6], [7, 8, 9]]
