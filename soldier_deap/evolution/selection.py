@@ -190,7 +190,7 @@ _LAST = {}
 
 def _size(individual):
     # nodes: of the program, or of all the genes of a contextual individual
-    if len(individual) and hasattr(individual[0], "tree"):
+    if isinstance(individual, list) and individual and hasattr(individual[0], "tree"):
         return sum(len(gene.tree) for gene in individual)
     return len(individual)
 
