@@ -1,8 +1,11 @@
 """Constants and code tables shared by the arena, the programs and both engines.
 
-Everything here is a plain integer or a tuple of them, so that the numba
-kernels can use the same numbers as the readable reference engine.
+Everything here is a plain integer or a tuple of them (and the ``Action``
+enum that names the actions' numbers), so that the numba kernels can use the
+same numbers as the readable reference engine.
 """
+
+from enum import IntEnum
 
 SIZE = 21
 """Cells on a side of every map (RULES section 1)."""
@@ -31,31 +34,40 @@ INJURED = 1
 DEAD = 2
 """Health of a soldier: the number of hits it has taken (RULES section 4)."""
 
-# The action a run of the program chose (RULES section 5).
-NOTHING = 0
-MOVE_FORWARD = 1
-MOVE_BACKWARD = 2
-MOVE_LEFT = 3
-MOVE_RIGHT = 4
-UNDO_MOVE = 5
-SHOOT = 6
-MOVE_TO_IHB = 7
-MOVE_TO_IWG = 8
-MOVE_TO_CELL = 9
-"""MOVE_TO_CELL is the typed set's MOVE_TO(cell): one path step to a given cell."""
 
-ACTION_NAMES = (
-    "NOTHING",
-    "MOVE_FORWARD",
-    "MOVE_BACKWARD",
-    "MOVE_LEFT",
-    "MOVE_RIGHT",
-    "UNDO_MOVE",
-    "SHOOT",
-    "MOVE_TO_IHB",
-    "MOVE_TO_IWG",
-    "MOVE_TO_CELL",
-)
+class Action(IntEnum):
+    """The action a run of the program chose (RULES section 5).
+
+    ``MOVE_TO_CELL`` is the typed set's MOVE_TO(cell): one path step to a given
+    cell. The module's constants below are the same numbers as plain ``int``
+    values, which the numba kernels compare with.
+    """
+
+    NOTHING = 0
+    MOVE_FORWARD = 1
+    MOVE_BACKWARD = 2
+    MOVE_LEFT = 3
+    MOVE_RIGHT = 4
+    UNDO_MOVE = 5
+    SHOOT = 6
+    MOVE_TO_IHB = 7
+    MOVE_TO_IWG = 8
+    MOVE_TO_CELL = 9
+
+
+NOTHING = int(Action.NOTHING)
+MOVE_FORWARD = int(Action.MOVE_FORWARD)
+MOVE_BACKWARD = int(Action.MOVE_BACKWARD)
+MOVE_LEFT = int(Action.MOVE_LEFT)
+MOVE_RIGHT = int(Action.MOVE_RIGHT)
+UNDO_MOVE = int(Action.UNDO_MOVE)
+SHOOT = int(Action.SHOOT)
+MOVE_TO_IHB = int(Action.MOVE_TO_IHB)
+MOVE_TO_IWG = int(Action.MOVE_TO_IWG)
+MOVE_TO_CELL = int(Action.MOVE_TO_CELL)
+
+ACTION_NAMES = tuple(action.name for action in Action)
+"""The actions' names, by number."""
 
 # The relative direction (in eighths clockwise of the facing) of each
 # facing-relative move.
