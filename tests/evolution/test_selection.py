@@ -291,3 +291,16 @@ def test_presets_fill_what_the_command_line_leaves_open():
         )
     with pytest.raises(ValueError, match="unknown preset"):
         presets.apply_preset(parser, "nope")
+    # the lexicase options reach the run's configuration and what its checkpoint records
+    from soldier_deap.evolution.options import run_config, run_meta
+
+    args = resolve_preset(parser.parse_args(["--cases", "survive", "--lexicase-ties", "smallest"]))
+    config = run_config(args)
+    assert (config.selection, config.cases, config.lexicase_ties) == (
+        "lexicase",
+        "survive",
+        "smallest",
+    )
+    meta = run_meta(args, config)
+    assert (meta["cases"], meta["lexicase_ties"]) == ("survive", "smallest")
+    assert make_toolbox(config, get_arena()).spec.cases == "survive"
