@@ -48,7 +48,8 @@ def child(args):
     arena, threads = get_arena("paper"), numba.get_num_threads()
     result = {"code": os.path.abspath(args.child)}
     for name in BEHAVIOURS:
-        behaviour = load_behaviour(name)
+        # the files of this script's checkout, so that both checkouts play the same programs
+        behaviour = load_behaviour(os.path.join(ROOT, "soldier_deap", "examples", f"{name}.txt"))
         trees, selector = behaviour.for_arena(arena)
         pset = behaviour.pset()
         tally(trees, arena, battles=200, pset=pset, selector=selector)  # load the kernel
