@@ -130,7 +130,8 @@ def test_stage_genes_need_one_gene_per_stage():
 
 
 def test_missing_file_lists_the_examples():
-    with pytest.raises(FileNotFoundError, match="shipped examples by name: champion_stack, idle"):
+    listed = "shipped examples by name: champion_stack, champion_typed, idle"
+    with pytest.raises(FileNotFoundError, match=listed):
         load_behaviour("no/such/file.txt")
 
 
