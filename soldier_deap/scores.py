@@ -313,7 +313,7 @@ def case_scores(outcomes: Outcomes, levels: str = "staged") -> np.ndarray:
 
     Args:
         outcomes: ``N`` battles.
-        levels: A name of :data:`CASE_LEVELS`.
+        levels: A name of :data:`CASE_LEVELS` (``True``: ``"staged"``).
 
     Returns:
         ``int8[N]``, higher is better.
@@ -321,6 +321,7 @@ def case_scores(outcomes: Outcomes, levels: str = "staged") -> np.ndarray:
     Raises:
         ValueError: For an unknown ``levels``.
     """
+    levels = "staged" if levels is True else levels
     if levels not in CASE_LEVELS:
         known = ", ".join(CASE_LEVELS)
         raise ValueError(f"unknown case levels {levels!r}; known: {known}")

@@ -371,5 +371,4 @@ def evaluate_pack(packed: Pack, arena, rules: Rules, seed: int, first_battle: in
     if not cases:
         return tallies, None
     whole = _outcomes(out, first_battle, individuals * battles)
-    levels = "staged" if cases is True else cases
-    return tallies, scores.case_scores(whole, levels).reshape(individuals, battles)
+    return tallies, scores.case_scores(whole, cases).reshape(individuals, battles)

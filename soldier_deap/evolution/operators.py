@@ -204,11 +204,6 @@ def _swapped_height(depths, span, other_depths, other_span):
     return max(outside, int(depths[span.start]) + inserted)
 
 
-def _positions_by_type(tree):
-    rets = [node.ret for node in tree]
-    return {type_: _positions(rets, type_) for type_ in dict.fromkeys(rets[1:])}
-
-
 def mutSubtree(tree, expr, pset):  # noqa: N802
     """Replace a random subtree of ``tree`` (never the root) by ``expr(pset, type_)``.
 

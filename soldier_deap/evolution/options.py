@@ -241,21 +241,17 @@ def resolve_preset(args):
     return args
 
 
+_SEARCH = (
+    "fitness", "battles", "selection", "cases", "lexicase_ties", "tournament", "islands",
+    "migrate_every", "retest",
+)  # fmt: skip
+"""The run options that are :class:`GPConfig` fields of the same name (and checkpoint settings)."""
+
+
 def run_config(args):
     """The :class:`GPConfig` (or :class:`CGPConfig`, with ``--context``) of parsed ``args``."""
     resolve_preset(args)
-    gp_config = GPConfig(
-        set_name=args.set_name,
-        fitness=args.fitness,
-        battles=args.battles,
-        selection=args.selection,
-        cases=args.cases,
-        lexicase_ties=args.lexicase_ties,
-        tournament=args.tournament,
-        islands=args.islands,
-        migrate_every=args.migrate_every,
-        retest=args.retest,
-    )
+    gp_config = GPConfig(set_name=args.set_name, **{name: getattr(args, name) for name in _SEARCH})
     if getattr(args, "context", None) is None:
         return gp_config
     return CGPConfig(
@@ -293,18 +289,10 @@ def run_meta(args, config):
     return {
         **extra,
         "set": config.set_name,
-        "fitness": config.fitness,
+        **{name: getattr(args, name) for name in _SEARCH},
         "map": args.map,
         "seed": args.seed,
         "population": args.population,
-        "battles": args.battles,
-        "selection": args.selection,
-        "cases": args.cases,
-        "lexicase_ties": args.lexicase_ties,
-        "tournament": args.tournament,
-        "islands": args.islands,
-        "migrate_every": args.migrate_every,
-        "retest": args.retest,
         "elites": args.elites,
         "rules": DEFAULT_RULES.to_dict(),
     }

@@ -54,17 +54,18 @@ def selLexicase(individuals, k, ties="random"):  # noqa: N802 - DEAP's naming
     """
     if not individuals:
         raise ValueError("selLexicase needs individuals to select from")
-    if ties not in TIES:
-        raise ValueError(f"unknown lexicase ties {ties!r}; known: {', '.join(TIES)}")
+    _check_ties(ties)
     members, rows = _distinct_rows(individuals)
-    if ties == "smallest":
-        members = _smallest(individuals, members)
-    if _LAST.get("sizes_of") is not members:
-        _LAST.update(sizes_of=members, sizes=np.fromiter(map(len, members), np.int64))
-    survivors, picks = _draws(rows, _LAST["sizes"], int(k))
+    pools, sizes = _pools(individuals, members, ties)
+    survivors, picks = _draws(rows, sizes, int(k))
     if np.any(survivors < 0):  # distinct rows cannot tie on every battle
         raise AssertionError("lexicase: distinct case rows tied on every battle")
-    return [individuals[int(members[s][p])] for s, p in zip(survivors, picks, strict=True)]
+    return [individuals[int(pools[s][p])] for s, p in zip(survivors, picks, strict=True)]
+
+
+def _check_ties(ties):
+    if ties not in TIES:
+        raise ValueError(f"unknown lexicase ties {ties!r}; known: {', '.join(TIES)}")
 
 
 # Each pick shuffles the battles with ``random.shuffle`` and draws its survivor with
@@ -195,15 +196,19 @@ def _size(individual):
     return len(individual)
 
 
-def _smallest(individuals, members):
-    # each group cut to its members of the fewest nodes, kept with the grouping
-    if _LAST.get("smallest_of") is not members:
-        smallest = []
-        for group in members:
-            sizes = np.fromiter((_size(individuals[int(i)]) for i in group), np.int64, len(group))
-            smallest.append(group[sizes == sizes.min()])
-        _LAST.update(smallest_of=members, smallest=smallest)
-    return _LAST["smallest"]
+def _pools(individuals, members, ties):
+    # Each distinct row's individuals a survivor is drawn from (all, or the smallest),
+    # and their counts; kept with the grouping, which _distinct_rows clears.
+    key = ("pools", ties)
+    if key not in _LAST:
+        pools = members
+        if ties == "smallest":
+            pools = []
+            for group in members:
+                sizes = np.fromiter((_size(individuals[int(i)]) for i in group), np.int64)
+                pools.append(group[sizes == sizes.min()])
+        _LAST[key] = pools, np.fromiter(map(len, pools), np.int64, len(pools))
+    return _LAST[key]
 
 
 SELECTIONS = ("tournament", "double", "lexicase")
@@ -236,8 +241,7 @@ def register_selection(toolbox, name, tournament, ties="random"):
             fitness_first=True,
         )
     elif name == "lexicase":
-        if ties not in TIES:
-            raise ValueError(f"unknown lexicase ties {ties!r}; known: {', '.join(TIES)}")
+        _check_ties(ties)
         toolbox.register("select", selLexicase, ties=ties)
     else:
         raise ValueError(f"unknown selection {name!r}; known: {', '.join(SELECTIONS)}")

@@ -153,7 +153,9 @@ def test_limit_draws_and_keeps_exactly_as_deaps_two_static_limits(set_name):
 def test_positions_by_type_never_offers_the_root():
     pset = sets.make_stack_set()
     tree = parse_program("RETURN(SHOOT, 0.0, 0.0, 0.0, ADD(1.0, 2.0))", pset)
-    positions = operators._positions_by_type(tree)
+    rets = [node.ret for node in tree]  # what cxSubtree offers, type by type
+    positions = {t: operators._positions(rets, t) for t in set(rets)}
+    positions = {t: found for t, found in positions.items() if found}
     assert sets.Program not in positions
     assert sorted(i for v in positions.values() for i in v) == list(range(1, len(tree)))
 
