@@ -88,3 +88,20 @@ def test_equal_hashes_are_confirmed_row_by_row(monkeypatch):
     forced = L.distinct(packed)
     np.testing.assert_array_equal(forced[0], honest[0])
     np.testing.assert_array_equal(forced[1], honest[1])
+
+
+@pytest.mark.parametrize("name", ["champion_stack", "champion_typed"])
+@pytest.mark.parametrize("map_name", ["paper", "bunker", "corridors"])
+def test_the_shipped_champions_agree_with_the_reference_engine(name, map_name):
+    # programs of real runs (15 and 4 minutes), on every shipped map, test battles
+    from soldier_deap.programs.files import load_behaviour
+    from soldier_deap.rng import TEST_FIRST_BATTLE
+
+    behaviour, arena = load_behaviour(name), get_arena(map_name)
+    (tree,), _ = behaviour.for_arena(arena)
+    battles = size(60, 8)
+    got = fast.play(tree, arena, DEFAULT_RULES, 0, battles, pset=behaviour.pset(),
+                    first_battle=TEST_FIRST_BATTLE)  # fmt: skip
+    expected = reference(tree, behaviour.pset(), arena, DEFAULT_RULES, 0, battles,
+                         TEST_FIRST_BATTLE)  # fmt: skip
+    assert_same(expected, got, f"{name} on {map_name}")
