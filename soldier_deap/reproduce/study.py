@@ -96,6 +96,10 @@ CONFIGS = {
         " MOVE_TO make walking up to the enemy before the first shot a small subtree)",
         _strong("--set", "typed"),
     ),
+    "strong-typed-survive": (
+        "the `strong` preset with the strongly typed set and a draw above a loss",
+        _strong("--set", "typed", "--cases", "survive"),
+    ),
     **{
         f"cgp-{name}": (
             f"the `strong` preset, contextual GP with {what}",
