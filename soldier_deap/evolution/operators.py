@@ -217,6 +217,79 @@ def mutSubtree(tree, expr, pset):  # noqa: N802
     return (tree,)
 
 
+def mutInsert(tree, expr, pset):  # noqa: N802
+    """Wrap a random subtree of ``tree`` (never the root) in a new primitive; ``(tree,)``.
+
+    DEAP's ``gp.mutInsert`` but for the new node's other children, grown by
+    ``expr(pset, type_)`` (DEAP's are single terminals): the subtree becomes one
+    child of a primitive that takes and returns its type, so behaviour that
+    already pays is kept and put under a new condition, e.g. a ``SHOOT`` becomes
+    ``IF(cond, SHOOT, other)``. A subtree whose type no primitive both takes
+    and returns is replaced instead (:func:`mutSubtree`).
+    """
+    index = random.randrange(1, len(tree))
+    type_ = tree[index].ret
+    wrappers = [p for p in pset.primitives[type_] if type_ in p.args and p.name != "RETURN"]
+    if not wrappers:
+        return mutSubtree(tree, expr, pset)
+    wrapper = random.choice(wrappers)
+    position = random.choice([i for i, arg in enumerate(wrapper.args) if arg is type_])
+    span = tree.searchSubtree(index)
+    new = [wrapper]
+    for i, arg in enumerate(wrapper.args):
+        new.extend(tree[span] if i == position else expr(pset=pset, type_=arg))
+    tree[span] = new
+    repair(tree, pset)
+    return (tree,)
+
+
+def mutShrink(tree, pset):  # noqa: N802
+    """Replace a random primitive of ``tree`` by one of its children of its type; ``(tree,)``.
+
+    DEAP's ``gp.mutShrink`` (the root and parameters never go): the program
+    loses a node and its other children, the opposite of :func:`mutInsert`. A
+    tree with no such primitive is returned unchanged.
+    """
+    rets = [node.ret for node in tree]
+    spots = [i for i in range(1, len(tree)) if tree[i].arity and rets[i] in tree[i].args]
+    if not spots:
+        return (tree,)
+    index = random.choice(spots)
+    depths = _depths(tree)
+    children, child = [], index + 1
+    for _ in range(tree[index].arity):
+        end = _span(depths, child).stop
+        if rets[child] is rets[index]:
+            children.append(slice(child, end))
+        child = end
+    keep = random.choice(children)
+    tree[_span(depths, index)] = tree[keep]
+    return (tree,)
+
+
+MUTATIONS = ("subtree", "mixed")
+"""The mutations of a run (``GPConfig.mutation``): see :func:`mutMixed`."""
+
+
+def mutMixed(tree, expr, pset, parameter_mutation):  # noqa: N802
+    """One mutation of ``tree`` of several kinds; returns ``(tree,)``.
+
+    A parameter with probability ``parameter_mutation`` (:func:`mutParameter`),
+    else, with equal chances, :func:`mutSubtree`, :func:`mutInsert` or
+    :func:`mutShrink`. Insert and shrink change a program's shape without
+    throwing away what it does (a new condition around a subtree, or a condition
+    taken away), the small steps a subtree replacement rarely makes.
+    """
+    if random.random() < parameter_mutation:
+        return mutParameter(tree, pset)
+    kind = random.randrange(3)
+    if kind == 0:
+        return mutSubtree(tree, expr, pset)
+    if kind == 1:
+        return mutInsert(tree, expr, pset)
+    return mutShrink(tree, pset)
+
+
 def mutParameter(tree, pset):  # noqa: N802
     """Give one parameter or float constant of ``tree`` a new random value; ``(tree,)``.
 

@@ -16,6 +16,7 @@ from soldier_deap.arena import DEFAULT_MAP
 from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes, share
 from soldier_deap.evolution import presets, selection
 from soldier_deap.evolution.cgp import CGPConfig
+from soldier_deap.evolution.operators import MUTATIONS
 from soldier_deap.evolution.techniques import TECHNIQUES, script_fitness
 from soldier_deap.evolution.toolbox import GPConfig
 from soldier_deap.rules import DEFAULT_RULES
@@ -25,7 +26,7 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
     """Add the options of a GP run to an ``argparse`` parser.
 
     The search settings (``--fitness``, ``--selection``, ``--cases``,
-    ``--lexicase-ties``, ``--tournament``,
+    ``--lexicase-ties``, ``--mutation``, ``--tournament``,
     ``--battles``, ``--islands``, ``--retest``) default to ``None`` and are
     filled from ``--preset`` by :func:`resolve_preset` (``fitness``, when given,
     is the script's own default and wins over the preset's).
@@ -67,6 +68,13 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         choices=selection.TIES,
         help="lexicase's pick among individuals tied on every battle (from --preset):"
         " random, or the smallest (bloat control)",
+    )
+    parser.add_argument(
+        "--mutation",
+        default=None,
+        choices=MUTATIONS,
+        help="mutation (from --preset): a subtree replaced, or mixed (a subtree replaced, a"
+        " new condition wrapped round a subtree, or a node taken away)",
     )
     parser.add_argument(
         "--tournament", type=positive_int, default=None, help="tournament size (from --preset)"
@@ -243,7 +251,7 @@ def resolve_preset(args):
 
 _SEARCH = (
     "fitness", "battles", "selection", "cases", "lexicase_ties", "tournament", "islands",
-    "migrate_every", "retest",
+    "migrate_every", "retest", "mutation",
 )  # fmt: skip
 """The run options that are :class:`GPConfig` fields of the same name (and checkpoint settings)."""
 

@@ -23,6 +23,7 @@ PRESETS = {
         "battles": 120,
         "islands": 1,
         "retest": 0,
+        "mutation": "subtree",
         "specialize_start": "random",
     },
     "strong": {
@@ -35,6 +36,7 @@ PRESETS = {
         "battles": 120,
         "islands": 1,
         "retest": 0,
+        "mutation": "subtree",
         "specialize_start": "mutants",
     },
 }

@@ -43,6 +43,7 @@ class GPConfig:
     migrate_every: int = 10  # generations between migrations when islands > 1
     retest: int = 0  # extra battles for the best of each generation (algorithms.retest)
     retest_top: int = 10  # how many of the best are retested
+    mutation: str = "subtree"  # a name of operators.MUTATIONS
     cxpb: float = 0.8
     mutpb: float = 0.15
     parameter_mutation: float = 1.0 / 3.0
@@ -62,6 +63,9 @@ class GPConfig:
         if self.lexicase_ties not in selection.TIES:
             known = ", ".join(selection.TIES)
             raise ValueError(f"unknown lexicase ties {self.lexicase_ties!r}; known: {known}")
+        if self.mutation not in operators.MUTATIONS:
+            known = ", ".join(operators.MUTATIONS)
+            raise ValueError(f"unknown mutation {self.mutation!r}; known: {known}")
         if self.retest < 0 or self.retest_top < 1:
             raise ValueError(
                 f"GPConfig.retest must be >= 0 and retest_top >= 1, got {self.retest},"
@@ -103,9 +107,13 @@ def individual_class(fitness, container=gp.PrimitiveTree, prefix="Soldier", **at
 
 
 def _mutate(tree, expr, pset, parameter_mutation):
+    # "subtree": the mutation of every run before --mutation (its draws, kept)
     if random.random() < parameter_mutation:
         return operators.mutParameter(tree, pset)
     return operators.mutSubtree(tree, expr, pset)
+
+
+_MUTATE = {"subtree": _mutate, "mixed": operators.mutMixed}
 
 
 def make_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
@@ -140,7 +148,7 @@ def make_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     toolbox.register("mate", operators.cxSubtree, pset=pset)
     toolbox.register(
         "mutate",
-        _mutate,
+        _MUTATE[config.mutation],
         expr=toolbox.expr_mut,
         pset=pset,
         parameter_mutation=config.parameter_mutation,

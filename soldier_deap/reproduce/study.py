@@ -100,6 +100,15 @@ CONFIGS = {
         "the `strong` preset with the strongly typed set and a draw above a loss",
         _strong("--set", "typed", "--cases", "survive"),
     ),
+    "strong-mixed": (
+        "the `strong` preset with mixed mutation (a subtree replaced, a new condition wrapped"
+        " round a subtree, or a node taken away)",
+        _strong("--mutation", "mixed"),
+    ),
+    "strong-typed-mixed": (
+        "the `strong` preset with the strongly typed set and mixed mutation",
+        _strong("--set", "typed", "--mutation", "mixed"),
+    ),
     **{
         f"cgp-{name}": (
             f"the `strong` preset, contextual GP with {what}",

@@ -29,10 +29,11 @@ def assert_valid(tree, pset, rules):
     assert str(parse_program(str(tree), pset)) == str(tree)
 
 
+@pytest.mark.parametrize("mutation", operators.MUTATIONS)
 @pytest.mark.parametrize("set_name", sorted(sets.PRIMITIVE_SETS))
-def test_thousands_of_variations_keep_trees_valid(set_name):
+def test_thousands_of_variations_keep_trees_valid(set_name, mutation):
     rules = Rules(max_nodes=120, max_height=9)
-    config = GPConfig(set_name=set_name, init_min=2, init_max=5)
+    config = GPConfig(set_name=set_name, init_min=2, init_max=5, mutation=mutation)
     toolbox = make_toolbox(config, get_arena("paper"), rules)
     random.seed(17)
     population = toolbox.population(n=40)
@@ -230,3 +231,65 @@ def test_one_pass_repair_equals_sets_repair(set_name):
         assert str(fast) == str(slow)
     with pytest.raises(ValueError, match="root"):
         operators.repair(gp.PrimitiveTree(raw[1:2]), pset)
+
+
+def _children(tree, index):
+    """The direct child subtrees of node ``index``, as strings."""
+    out, child = [], index + 1
+    for _ in range(tree[index].arity):
+        span = tree.searchSubtree(child)
+        out.append(str(gp.PrimitiveTree(tree[span])))
+        child = span.stop
+    return out
+
+
+def _one_node_around(outer, inner):
+    """Whether ``outer`` is ``inner`` with one subtree S at some place replaced by a new
+    node that has S as a direct child (same nodes before and after that place)."""
+    for i in range(1, min(len(inner), len(outer))):
+        if [n.name for n in inner[:i]] != [n.name for n in outer[:i]]:
+            break
+        span, wide = inner.searchSubtree(i), outer.searchSubtree(i)
+        after = [n.name for n in inner[span.stop :]] == [n.name for n in outer[wide.stop :]]
+        if after and str(gp.PrimitiveTree(inner[span])) in _children(outer, i):
+            return True
+    return False
+
+
+@pytest.mark.parametrize("set_name", sorted(sets.PRIMITIVE_SETS))
+def test_insert_wraps_a_subtree_in_a_new_node_and_shrink_takes_one_away(set_name):
+    pset = sets.get_pset(set_name)
+    expr = functools.partial(gp.genGrow, min_=0, max_=2)
+    random.seed(5)
+    wrapped = shrunk = 0
+    for _ in range(200):
+        tree = sets.gen_program(pset, 2, 5, rng=random.Random(random.random()))
+        before = gp.PrimitiveTree(tree)
+        (after,) = operators.mutInsert(gp.PrimitiveTree(tree), expr, pset)
+        assert_valid(after, pset, Rules())
+        if len(after) > len(before):  # not a parameter's new value
+            wrapped += _one_node_around(after, before)
+        (small,) = operators.mutShrink(gp.PrimitiveTree(tree), pset)
+        assert_valid(small, pset, Rules())
+        if len(small) < len(before):
+            assert _one_node_around(before, small)
+            shrunk += 1
+        else:
+            assert str(small) == str(before)
+    assert wrapped > 100 and shrunk > 100
+
+
+def test_insert_puts_the_old_subtree_under_the_new_node():
+    pset = sets.get_pset("typed")
+    tree = parse_program("RETURN(SHOOT, 0.0, 0.0, 0.0, 0.0)", pset)
+    random.seed(3)
+    seen = set()
+    for _ in range(60):
+        (after,) = operators.mutInsert(
+            gp.PrimitiveTree(tree), functools.partial(gp.genGrow, min_=0, max_=1), pset
+        )
+        main = gp.PrimitiveTree(after[after.searchSubtree(1)])
+        if main[0].name != "SHOOT":
+            assert "SHOOT" in [node.name for node in main[1:]]
+            seen.add(main[0].name)
+    assert "IF" in seen  # SHOOT wrapped in a condition

@@ -238,6 +238,7 @@ def test_retest_scores_the_best_on_more_battles():
     [
         dict(selection="lexicase"),
         dict(selection="lexicase", lexicase_ties="smallest", cases="survive"),
+        dict(selection="lexicase", mutation="mixed"),
         dict(selection="double"),
         dict(islands=3, migrate_every=1),
         dict(retest=20),
@@ -288,19 +289,31 @@ def test_presets_fill_what_the_command_line_leaves_open():
             tournament=preset["tournament"],
             islands=preset["islands"],
             retest=preset["retest"],
+            mutation=preset["mutation"],
         )
     with pytest.raises(ValueError, match="unknown preset"):
         presets.apply_preset(parser, "nope")
     # the lexicase options reach the run's configuration and what its checkpoint records
     from soldier_deap.evolution.options import run_config, run_meta
 
-    args = resolve_preset(parser.parse_args(["--cases", "survive", "--lexicase-ties", "smallest"]))
+    args = resolve_preset(
+        parser.parse_args(
+            ["--cases", "survive", "--lexicase-ties", "smallest", "--mutation", "mixed"]
+        )
+    )
     config = run_config(args)
+    assert config.mutation == "mixed"
     assert (config.selection, config.cases, config.lexicase_ties) == (
         "lexicase",
         "survive",
         "smallest",
     )
     meta = run_meta(args, config)
-    assert (meta["cases"], meta["lexicase_ties"]) == ("survive", "smallest")
+    assert (meta["cases"], meta["lexicase_ties"], meta["mutation"]) == (
+        "survive",
+        "smallest",
+        "mixed",
+    )
+    with pytest.raises(ValueError, match="unknown mutation 'point'; known: subtree, mixed"):
+        GPConfig(mutation="point")
     assert make_toolbox(config, get_arena()).spec.cases == "survive"
