@@ -109,6 +109,11 @@ CONFIGS = {
         "the `strong` preset with the strongly typed set and mixed mutation",
         _strong("--set", "typed", "--mutation", "mixed"),
     ),
+    "strong-40": (
+        "the `strong` preset with 40 battles a generation (down-sampled lexicase: a third of"
+        " the battles, more generations)",
+        _strong("--battles", "40"),
+    ),
     "strong-typed-40": (
         "the `strong` preset with the strongly typed set and 40 battles a generation"
         " (down-sampled lexicase: a third of the battles, more generations)",
