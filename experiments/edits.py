@@ -1,0 +1,44 @@
+"""How far an evolved program is from a better one: test it and its hand-made edits.
+
+    python experiments/edits.py champion_typed --battles 100000
+
+tests a typed-set behaviour and, on the same test battles, each edit of
+``soldier_deap.review.edits.WALK_UP_EDITS`` (every ``SHOOT`` replaced by a
+walk-up subtree, or by one part of it), prints a Markdown table and, with
+``--json FILE``, writes the rows. ``docs/quality.md`` quotes its table.
+"""
+
+import argparse
+import sys
+
+from soldier_deap.arena import DEFAULT_MAP, get_arena
+from soldier_deap.argtypes import non_negative_int, positive_int
+from soldier_deap.atomic import write_json
+from soldier_deap.programs.files import load_behaviour
+from soldier_deap.review.edits import edit_table, format_edit_table
+
+
+def main(argv=None):
+    """Run the edit table of ``argv``'s behaviour; return the exit status."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("behaviour", help="a typed-set behaviour file or shipped example name")
+    parser.add_argument("--battles", type=positive_int, default=100_000, help="test battles each")
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="test seed (default 0)")
+    parser.add_argument("--map", default=DEFAULT_MAP, help=f"map (default {DEFAULT_MAP})")
+    parser.add_argument("--json", default=None, metavar="FILE", help="also write the rows here")
+    args = parser.parse_args(argv)
+    behaviour = load_behaviour(args.behaviour)
+    if behaviour.set_name != "typed":
+        parser.error(
+            f"{args.behaviour}: the edits are typed-set subtrees, not {behaviour.set_name}"
+        )
+    rows = edit_table(behaviour, get_arena(args.map), args.battles, args.seed)
+    print(f"{args.behaviour} on {args.map}, {args.battles} test battles each (seed {args.seed})")
+    print(format_edit_table(rows), end="")
+    if args.json:
+        write_json(args.json, {"behaviour": args.behaviour, "map": args.map, "rows": rows})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,75 @@
+import pytest
+from deap import gp
+
+from soldier_deap.arena import get_arena
+from soldier_deap.programs.files import load_behaviour
+from soldier_deap.programs.parse import parse_program
+from soldier_deap.review import testing
+from soldier_deap.review.edits import WALK_UP_EDITS, edit_table, format_edit_table, replace_nodes
+from soldier_deap.rules import Rules
+
+
+def test_replace_nodes_puts_the_subtree_at_every_node_the_height_allows():
+    behaviour = load_behaviour("champion_typed")
+    pset = behaviour.pset()
+    tree = behaviour.tree
+    shoots = sum(node.name == "SHOOT" for node in tree)
+    subtree = "IF(WE_SEE_EACH_OTHER, SHOOT, NOTHING)"
+    new, count = replace_nodes(tree, "SHOOT", subtree, pset)
+    # each replaced SHOOT brings 4 nodes (IF, WE_SEE_EACH_OTHER, its SHOOT, NOTHING)
+    assert len(new) == len(tree) + 3 * count
+    assert sum(node.name == "SHOOT" for node in new) == shoots
+    assert sum(node.name == "NOTHING" for node in new) == count + sum(
+        node.name == "NOTHING" for node in tree
+    )
+    assert new.height <= Rules().max_height
+    assert count == shoots  # one level more fits everywhere
+    assert str(parse_program(str(new), pset)) == str(new)
+    # the champion is at the height limit: some SHOOTs are too deep for three more levels
+    deep = WALK_UP_EDITS["walk up, shoot when seen or within 5 cells"]
+    kept, some = replace_nodes(tree, "SHOOT", deep, pset)
+    assert 0 < some < shoots and kept.height <= Rules().max_height
+    tall, every = replace_nodes(tree, "SHOOT", deep, pset, Rules(max_height=40))
+    assert every == shoots and tall.height > Rules().max_height
+    unchanged, none = replace_nodes(tree, "UNDO_MOVE", "SHOOT", pset)
+    assert none == 0 and str(unchanged) == str(tree)
+
+
+def test_replace_nodes_refuses_a_subtree_of_another_type_or_a_node_with_children():
+    behaviour = load_behaviour("champion_typed")
+    pset = behaviour.pset()
+    with pytest.raises(ValueError, match="is not of MY_X_POS's type"):
+        replace_nodes(behaviour.tree, "MY_X_POS", "SHOOT", pset)
+    with pytest.raises(ValueError, match="gives a Cell where a Action is needed"):
+        replace_nodes(behaviour.tree, "SHOOT", "ENEMY_POSITION", pset)
+    with pytest.raises(ValueError, match="has children"):
+        replace_nodes(behaviour.tree, "IFGTZ", "SHOOT", pset)
+
+
+def test_edit_table_tests_the_program_and_each_edit_on_the_same_battles():
+    behaviour = load_behaviour("champion_typed")
+    arena = get_arena("paper")
+    rows = edit_table(behaviour, arena, 300, seed=4)
+    assert [row["label"] for row in rows] == ["unchanged", *WALK_UP_EDITS]
+    alone = testing.test_behaviour(behaviour, arena, 300, 4, bar=False)
+    assert rows[0]["rates"]["success"]["count"] == alone.wins
+    assert rows[0]["replaced"] == 0 and rows[0]["nodes"] == len(behaviour.tree)
+    assert all(row["replaced"] > 0 and row["rates"]["n"] == 300 for row in rows[1:])
+    text = format_edit_table(rows)
+    assert text.count("\n") == len(rows) + 2 and "| unchanged | 0 |" in text
+    assert isinstance(behaviour.tree, gp.PrimitiveTree)  # the loaded program is not changed
+    assert str(behaviour.tree) == str(load_behaviour("champion_typed").tree)
+
+
+def test_edit_table_takes_one_program_only(tmp_path):
+    path = tmp_path / "genes.txt"
+    tree = str(load_behaviour("champion_typed").tree)
+    path.write_text(
+        "# set: typed\n# context: stages\n"
+        + "".join(
+            f"gene {name}: {tree}\n"
+            for name in ("normal", "favourable", "panic", "retreated", "search")
+        )
+    )
+    with pytest.raises(ValueError, match="single program, not genes"):
+        edit_table(load_behaviour(path), get_arena("paper"), 10)
