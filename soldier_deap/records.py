@@ -23,6 +23,7 @@ OUTCOME_DTYPES: dict[str, type] = {
     "loss": np.bool_,
     "steps": np.int16,
     "cells": np.int16,
+    "unseen_shot": np.int16,
     "battle": np.int64,
 }
 """The array fields of :class:`Outcomes` and their dtypes."""
@@ -41,6 +42,12 @@ class BattleRecord:
         loss: The good soldier died (both may hold: both died in one step).
         steps: The step the battle ended; ``rules.steps`` for a draw.
         cells: Distinct cells the good soldier stood on, its first included.
+        unseen_shot: How the fight opened: if the first aimed shot of the battle
+            was the good soldier's and the enemy did not shoot in that step (it
+            did not see the good soldier: a free shot), the squared distance
+            between their cells at the start of that step (an integer, so both
+            engines give the same number); else (the enemy shot first or in the
+            same step, or no aimed shot at all) -1.
         trajectory: Optional replay data of the engine that made the record
             (the engine defines its items); ``None`` when not kept.
     """
@@ -53,6 +60,7 @@ class BattleRecord:
     loss: bool
     steps: int
     cells: int
+    unseen_shot: int = -1
     trajectory: list | None = None
 
     @property
@@ -76,6 +84,7 @@ class BattleRecord:
             "loss": bool(self.loss),
             "steps": int(self.steps),
             "cells": int(self.cells),
+            "unseen_shot": int(self.unseen_shot),
         }
 
 
@@ -95,6 +104,9 @@ class Outcomes:
         steps: ``int16[N]``, the step each battle ended (``rules.steps`` for a
             draw).
         cells: ``int16[N]``, distinct cells stood on, the first included.
+        unseen_shot: ``int16[N]``, :attr:`BattleRecord.unseen_shot` (-1: the
+            fight did not open with a free shot); ``None`` when made means -1
+            for every battle.
         battle: ``int64[N]``, each battle's index; ``None`` when made means
             ``0..N-1`` (positions).
 
@@ -108,12 +120,15 @@ class Outcomes:
     loss: np.ndarray
     steps: np.ndarray
     cells: np.ndarray
+    unseen_shot: np.ndarray | None = None
     battle: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         """Convert the arrays to their dtypes and check their shapes."""
         if self.battle is None:
             self.battle = np.arange(np.shape(self.found)[0] if np.ndim(self.found) else 0)
+        if self.unseen_shot is None:
+            self.unseen_shot = np.full(np.shape(self.found)[0] if np.ndim(self.found) else 0, -1)
         n = None
         for name, dtype in OUTCOME_DTYPES.items():
             value = np.asarray(getattr(self, name))
@@ -168,6 +183,7 @@ class Outcomes:
             loss=bool(self.loss[i]),
             steps=int(self.steps[i]),
             cells=int(self.cells[i]),
+            unseen_shot=int(self.unseen_shot[i]),
         )
 
     @property

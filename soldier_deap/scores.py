@@ -304,7 +304,34 @@ def survive_cases(outcomes: Outcomes) -> np.ndarray:
     return np.where(found, level, 0).astype(np.int8)
 
 
-CASE_LEVELS = {"staged": battle_cases, "survive": survive_cases}
+CLOSE_BANDS = (64, 25, 4)
+"""Squared distances (8, 5 and 2 cells) that part the free first shots of :func:`close_cases`."""
+
+
+def close_cases(outcomes: Outcomes) -> np.ndarray:
+    """Return each battle's :func:`survive_cases` level, ties broken by a free shot's distance.
+
+    The level is ``5 * survive + band``: the outcome decides first, as in
+    :func:`survive_cases`; among battles of one outcome, ``band`` is ``0``
+    when the fight did not open with a free shot (``Outcomes.unseen_shot``
+    -1), else ``1`` from farther than 8 cells, ``2`` from 5 to 8, ``3`` from 2
+    to 5, ``4`` from 2 cells or closer (:data:`CLOSE_BANDS`). So lexicase
+    prefers, of two soldiers that won (or lost) a battle alike, the one that
+    walked closer to an enemy that did not see it before the first shot: a
+    step towards walking up that the outcome alone does not reward.
+
+    Args:
+        outcomes: ``N`` battles.
+
+    Returns:
+        ``int8[N]``, each in ``0..34``; higher is better.
+    """
+    shot = outcomes.unseen_shot.astype(np.int64)
+    band = np.where(shot < 0, 0, 1 + sum((shot <= d2).astype(np.int64) for d2 in CLOSE_BANDS))
+    return (5 * survive_cases(outcomes).astype(np.int64) + band).astype(np.int8)
+
+
+CASE_LEVELS = {"staged": battle_cases, "survive": survive_cases, "close": close_cases}
 """Name -> function ``Outcomes -> int8[N]``: the case scores lexicase selection can use."""
 
 

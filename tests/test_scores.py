@@ -288,8 +288,30 @@ def test_survive_cases_rank_a_draw_above_a_loss_and_keep_the_stages():
         assert cases[i] == expected, i
     assert {int(c) for c in cases} >= {0, 2, 4, 5, 6}  # a loss and a draw (both hit), wins
     assert np.array_equal(case_scores(o), CASE_LEVELS["staged"](o))
-    with pytest.raises(ValueError, match="unknown case levels 'best'; known: staged, survive"):
+    with pytest.raises(
+        ValueError, match="unknown case levels 'best'; known: staged, survive, close"
+    ):
         case_scores(o, "best")
+
+
+def test_close_cases_keep_the_outcome_first_and_rank_a_closer_free_shot_higher():
+    from soldier_deap.scores import case_scores
+
+    o = outcomes_of([r for r, _ in HAND_BATTLES])
+    survive = case_scores(o, "survive").astype(int)
+    shots = np.array([-1, 200, 64, 40, 25, 9, 4, 1][: len(o)] * (len(o) // 8 + 1))[: len(o)]
+    o.unseen_shot = shots.astype(np.int16)
+    close = case_scores(o, "close")
+    assert close.dtype == np.int8
+    band = {-1: 0, 200: 1, 64: 2, 40: 2, 25: 3, 9: 3, 4: 4, 1: 4}  # > 8, 5-8, 2-5, <= 2 cells
+    for i in range(len(o)):
+        assert close[i] == 5 * survive[i] + band[int(shots[i])], i
+    # the outcome decides first: any battle of a better outcome ranks above, whatever its shot
+    order = np.argsort(close, kind="stable")
+    assert np.all(np.diff(survive[order]) >= 0)
+    # outcomes made without the field have no free shots: close is survive times 5
+    plain = outcomes_of([r for r, _ in HAND_BATTLES])
+    assert np.array_equal(case_scores(plain, "close"), 5 * case_scores(plain, "survive"))
 
 
 def test_fitness_registry_pickles():

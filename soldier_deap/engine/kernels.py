@@ -26,8 +26,8 @@ from soldier_deap import codes, contexts
 from soldier_deap.engine import lower as L
 from soldier_deap.engine.jit import njit, njit_inline, njit_parallel, prange
 
-OUT_COLUMNS = ("found", "hits_given", "hits_taken", "steps", "cells")
-"""Columns of the ``int16 [jobs, 5]`` output of :func:`play_jobs`."""
+OUT_COLUMNS = ("found", "hits_given", "hits_taken", "steps", "cells", "unseen_shot")
+"""Columns of the ``int16 [jobs, 6]`` output of :func:`play_jobs` (``records.Outcomes`` fields)."""
 
 GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 MIX1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -164,7 +164,7 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
 
     Job ``j`` is battle ``first + j % battles`` of individual ``who[j // battles]``
     (the reference engine's battle, restated on scalars and arrays); its row
-    ``out[j]`` is ``int16 [5]`` (:data:`OUT_COLUMNS`). When ``counting``,
+    ``out[j]`` is ``int16 [6]`` (:data:`OUT_COLUMNS`). When ``counting``,
     ``icount int64 [M]`` gains one per executed code row.
     """
     consts, gene_entry, gene_start = prog.consts, prog.gene_entry, prog.gene_start
@@ -204,6 +204,7 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
         gview = looks[bcell]  # gview[f, g]: the good soldier at g facing f sees the bad one
         ghealth, bhealth = 0, 0
         seen, hurt_it = False, False
+        opened, unseen_shot = False, -1  # the first aimed shot of the battle, if it was free
         ecell, last_left, heard_step, bheard = NO_CELL, NO_CELL, NEVER, 0
         regs[:] = 0.0
         sstart[:] = 0
@@ -425,7 +426,14 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
             bad_shoots = sees[bface - 1, bcell, gcell]
             good_shoots = action == codes.SHOOT
             good_hit, bad_hit = False, False
-            if good_shoots and gview[gface - 1, gcell]:
+            aimed = good_shoots and gview[gface - 1, gcell]
+            if not opened and (aimed or bad_shoots):
+                opened = True
+                if aimed and not bad_shoots:
+                    dx = np.int64(cell_xy[gcell, 0]) - np.int64(cell_xy[bcell, 0])
+                    dy = np.int64(cell_xy[gcell, 1]) - np.int64(cell_xy[bcell, 1])
+                    unseen_shot = dx * dx + dy * dy
+            if aimed:
                 p = hit_probability(rl, distance(cell_xy, gcell, bcell), ghealth == INJURED, False)
                 state += GOLDEN
                 good_hit = uniform(mix64(state)) < p
@@ -455,6 +463,7 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
         out[job, 2] = ghealth
         out[job, 3] = t
         out[job, 4] = cells
+        out[job, 5] = unseen_shot
 
 
 @njit_parallel
@@ -463,7 +472,7 @@ def play_jobs(prog, sel, tab, rl, seed_mix, who, first, battles, blocks, value_d
     """Play battles ``first .. first + battles - 1`` of individuals ``who`` (``int64 [W]``).
 
     Job ``j`` is battle ``first + j % battles`` of individual ``who[j // battles]``;
-    it writes ``out[j]`` (``int16 [W * battles, 5]``, :data:`OUT_COLUMNS`).
+    it writes ``out[j]`` (``int16 [W * battles, 6]``, :data:`OUT_COLUMNS`).
     The jobs are dealt round-robin to ``blocks`` blocks run in parallel, each
     with its own scratch arrays, so results do not depend on ``blocks``. When
     ``counting``, block ``k`` adds its per-row execution counts to

@@ -130,7 +130,7 @@ def prepare(behaviours, arena, rules=DEFAULT_RULES, *, pset=None, selectors=None
 def run_pack(packed: Pack, arena, rules, seed, first, battles, *, hit_counts=False):
     """Play battles ``first .. first+battles-1`` of every individual of ``packed``.
 
-    Returns ``(out, row_counts)``: ``out`` is ``int16 [individuals * battles, 5]``
+    Returns ``(out, row_counts)``: ``out`` is ``int16 [individuals * battles, 6]``
     (:data:`kernels.OUT_COLUMNS`, individual-major); ``row_counts`` is
     ``int64 [M]`` executions per code row, or ``None`` without ``hit_counts``.
     Without ``hit_counts``, individuals that play alike (:func:`lower.distinct`)
@@ -183,6 +183,7 @@ def _outcomes(out, first, battles):
         loss=out[:, 2] >= 2,
         steps=out[:, 3],
         cells=out[:, 4],
+        unseen_shot=out[:, 5],
         battle=np.arange(first, first + battles, dtype=np.int64),
     )
 

@@ -67,6 +67,7 @@ class Battle:
         self.index = index
         self.stream = BattleStream(seed, index)
         self.t = 0
+        self.unseen_shot = None  # BattleRecord.unseen_shot, once the fight has opened
         self.adfs = ()
         self.gene = 0
         self.good, self.bad = self._place()
@@ -239,6 +240,19 @@ class Battle:
             good.health += 1
         return good_hit, good_p, bad_hit, bad_p
 
+    def note_opening(self, good_aimed, bad_aimed):
+        """Keep how the fight opened (``BattleRecord.unseen_shot``), on this step's aimed shots.
+
+        Call it once a step, before the moves: the first step with an aimed shot
+        opens the fight, a free one (the squared distance kept) when only the
+        good soldier's shot was aimed.
+        """
+        if self.unseen_shot is not None or not (good_aimed or bad_aimed):
+            return
+        (gx, gy), (bx, by) = self.arena.cell_xy[self.good.cell], self.arena.cell_xy[self.bad.cell]
+        free = good_aimed and not bad_aimed
+        self.unseen_shot = int(gx - bx) ** 2 + int(gy - by) ** 2 if free else -1
+
     @staticmethod
     def move(soldier, target):
         """Make a living soldier's legal move (RULES 5, step 3); return whether it moved.
@@ -271,6 +285,7 @@ class Battle:
         good_shoots = action == codes.SHOOT
         # 2. shoot: both shots at once, good's roll first
         good_aimed = good_shoots and self.good_sees()
+        self.note_opening(good_aimed, bad_shoots)
         good_hit, good_p, bad_hit, bad_p = self.shots(good_aimed, bad_shoots, good_moving, False)
         good.hurt_it = good.hurt_it or good_hit
         # 3. move
@@ -349,6 +364,7 @@ class Battle:
             loss=good.health >= codes.DEAD,
             steps=self.t,
             cells=len(good.visited),
+            unseen_shot=-1 if self.unseen_shot is None else self.unseen_shot,
             trajectory=trajectory,
         )
 

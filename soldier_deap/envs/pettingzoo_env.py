@@ -129,10 +129,11 @@ class SoldierParallelEnv(ParallelEnv):
             good_target = bad_target = codes.NO_CELL
         good_shoots, bad_shoots = good_action == codes.SHOOT, bad_action == codes.SHOOT
         # the engine's own shots and moves (reference.Battle), for two soldiers that both act
+        good_aimed, bad_aimed = good_shoots and b.good_sees(), bad_shoots and b.bad_sees()
+        b.note_opening(good_aimed, bad_aimed)
         good_hit, good_p, bad_hit, bad_p = b.shots(
-            good_shoots and b.good_sees(), bad_shoots and b.bad_sees(),
-            good_target != codes.NO_CELL, bad_target != codes.NO_CELL,
-        )  # fmt: skip
+            good_aimed, bad_aimed, good_target != codes.NO_CELL, bad_target != codes.NO_CELL
+        )
         good.hurt_it = good.hurt_it or good_hit
         bad.hurt_it = bad.hurt_it or bad_hit
         shot_from = {"good": good.cell, "bad": bad.cell}

@@ -60,7 +60,8 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         default=None,
         choices=tuple(scores.CASE_LEVELS),
         help="lexicase's case score of a battle (from --preset): staged (not found, found,"
-        " hit, won, won unhurt) or survive (a draw above a loss)",
+        " hit, won, won unhurt), survive (a draw above a loss) or close (survive, ties broken"
+        " by how close a first shot at an enemy that did not see the soldier was)",
     )
     parser.add_argument(
         "--lexicase-ties",

@@ -83,6 +83,15 @@ CONFIGS = {
         "the `strong` preset, lexicase's case scores ranking a draw above a loss",
         _strong("--cases", "survive"),
     ),
+    "strong-close": (
+        "the `strong` preset, lexicase's case scores ranking a draw above a loss and, between"
+        " battles of one outcome, a closer free first shot higher",
+        _strong("--cases", "close"),
+    ),
+    "strong-typed-close": (
+        "the `strong` preset with the strongly typed set and the `close` case scores",
+        _strong("--set", "typed", "--cases", "close"),
+    ),
     "strong-small-survive": (
         "the `strong` preset with both: the smallest of full ties, a draw above a loss",
         _strong("--lexicase-ties", "smallest", "--cases", "survive"),

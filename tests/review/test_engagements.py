@@ -38,6 +38,26 @@ def test_the_openings_share_out_the_battles_the_fast_engine_plays(name):
         assert summary["good first"]["battles"] == summary["both at once"]["battles"] == 0
 
 
+@pytest.mark.parametrize("name", ["champion_stack", "typed_stalker", "champion_typed"])
+def test_the_engines_free_first_shot_is_the_opening_the_battle_log_shows(name):
+    # Outcomes.unseen_shot (both engines) against opening() of the reference battle log
+    behaviour, arena = load_behaviour(name), get_arena()
+    trees, selector = behaviour.for_arena(arena)
+    fast = play(
+        trees, arena, seed=5, battles=120, pset=behaviour.pset(), selector=selector,
+        first_battle=rng.TEST_FIRST_BATTLE,
+    )  # fmt: skip
+    free = 0
+    for i in range(120):
+        kind, distance = opening(battle_log(behaviour, arena, 5, rng.TEST_FIRST_BATTLE + i))
+        if kind == "good first":
+            assert fast.unseen_shot[i] == pytest.approx(distance**2), i
+            free += 1
+        else:
+            assert fast.unseen_shot[i] == -1, (i, kind)
+    assert free > 20  # these soldiers shoot unseen in a good share of their battles
+
+
 def test_opening_reads_the_first_aimed_shot_and_the_cells_before_it():
     behaviour, arena = load_behaviour("champion_stack"), get_arena()
     events = battle_log(behaviour, arena, 0, rng.TEST_FIRST_BATTLE)
