@@ -15,7 +15,6 @@ import dataclasses
 from deap import gp
 
 from soldier_deap import scores
-from soldier_deap.evolution.operators import _depths
 from soldier_deap.programs.parse import parse_program
 from soldier_deap.review.testing import test_behaviour
 from soldier_deap.rules import DEFAULT_RULES
@@ -57,7 +56,11 @@ def replace_nodes(tree, name, subtree, pset, rules=DEFAULT_RULES):
     wrapped = parse_program(f"RETURN({subtree}, 0.0, 0.0, 0.0, 0.0)", pset, rules)
     new = list(wrapped[wrapped.searchSubtree(1)])
     new_height = gp.PrimitiveTree(new).height
-    depths = _depths(tree)
+    depths, pending = [], [0]  # the depth of each node, walking the prefix list
+    for node in tree:
+        depth = pending.pop()
+        depths.append(depth)
+        pending.extend([depth + 1] * node.arity)
     nodes, count = [], 0
     for i, node in enumerate(tree):
         if node.name != name:
