@@ -267,10 +267,6 @@ def mutShrink(tree, pset):  # noqa: N802
     return (tree,)
 
 
-MUTATIONS = ("subtree", "mixed")
-"""The mutations of a run (``GPConfig.mutation``): see :func:`mutMixed`."""
-
-
 def mutMixed(tree, expr, pset, parameter_mutation):  # noqa: N802
     """One mutation of ``tree`` of several kinds; returns ``(tree,)``.
 
@@ -288,6 +284,20 @@ def mutMixed(tree, expr, pset, parameter_mutation):  # noqa: N802
     if kind == 1:
         return mutInsert(tree, expr, pset)
     return mutShrink(tree, pset)
+
+
+def mutSubtreeOrParameter(tree, expr, pset, parameter_mutation):  # noqa: N802
+    """A parameter with probability ``parameter_mutation``, else :func:`mutSubtree`; ``(tree,)``.
+
+    The mutation of every run before ``--mutation`` existed (its draws kept).
+    """
+    if random.random() < parameter_mutation:
+        return mutParameter(tree, pset)
+    return mutSubtree(tree, expr, pset)
+
+
+MUTATIONS = {"subtree": mutSubtreeOrParameter, "mixed": mutMixed}
+"""Name -> ``f(tree, expr, pset, parameter_mutation) -> (tree,)``, for ``GPConfig.mutation``."""
 
 
 def mutParameter(tree, pset):  # noqa: N802

@@ -73,7 +73,7 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
     parser.add_argument(
         "--mutation",
         default=None,
-        choices=MUTATIONS,
+        choices=tuple(MUTATIONS),
         help="mutation (from --preset): a subtree replaced, or mixed (a subtree replaced, a"
         " new condition wrapped round a subtree, or a node taken away)",
     )

@@ -12,7 +12,6 @@ rates): crossover 0.8, mutation 0.15 (a subtree two-thirds of the time, a
 parameter or constant one-third), reproduction 0.05; see ``docs/evolution.md``.
 """
 
-import random
 from dataclasses import dataclass
 
 from deap import base, creator, gp, tools
@@ -106,16 +105,6 @@ def individual_class(fitness, container=gp.PrimitiveTree, prefix="Soldier", **at
     return getattr(creator, individual_name)
 
 
-def _mutate(tree, expr, pset, parameter_mutation):
-    # "subtree": the mutation of every run before --mutation (its draws, kept)
-    if random.random() < parameter_mutation:
-        return operators.mutParameter(tree, pset)
-    return operators.mutSubtree(tree, expr, pset)
-
-
-_MUTATE = {"subtree": _mutate, "mixed": operators.mutMixed}
-
-
 def make_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     """Return a ``deap.base.Toolbox`` for a GP run.
 
@@ -148,7 +137,7 @@ def make_toolbox(config, arena, rules=DEFAULT_RULES, seed=0):
     toolbox.register("mate", operators.cxSubtree, pset=pset)
     toolbox.register(
         "mutate",
-        _MUTATE[config.mutation],
+        operators.MUTATIONS[config.mutation],
         expr=toolbox.expr_mut,
         pset=pset,
         parameter_mutation=config.parameter_mutation,
