@@ -18,8 +18,10 @@ import numpy as np
 from deap import tools
 
 from soldier_deap import scores
+from soldier_deap.evolution import polish
 from soldier_deap.evolution.evaluate import evaluate_population, map_shares, tallies_of
 from soldier_deap.genes import Gene
+from soldier_deap.programs.parse import parse_program
 
 
 @dataclass
@@ -213,6 +215,32 @@ RETEST_FIRST_BATTLE = 1 << 38
 """The first battle index of :func:`retest` (below validation, far above training)."""
 
 
+def polished_individual(text, toolbox):
+    """The program a polish ended with (its text, parsed without ``eval``) as a new individual."""
+    child = toolbox.individual_from(parse_program(text, toolbox.pset, toolbox.pset.rules))
+    child.tally = None
+    return child
+
+
+def polish_step(population, toolbox, generation, known=None, chunks=1):
+    """Polish the best program of an evaluated ``population``; ``(text, Polished report)``.
+
+    The parents are the population's best by fitness and ``known``, the text
+    of the last polish's program, if any. Returns the text of the program
+    the polish ends with (:func:`soldier_deap.evolution.polish.polish`),
+    which the run keeps in ``state.extra["polished"]``.
+    """
+    parents = [max(population, key=_fitness)]
+    if known is not None and known != str(parents[0]):
+        parents.append(polished_individual(known, toolbox))
+    config = toolbox.config
+    tree, report = polish.polish(
+        parents, toolbox.spec, toolbox.pset, generation, toolbox.pset.rules, toolbox.map,
+        chunks, polish.race_stages(config.polish_battles), config.polish_sizes,
+    )  # fmt: skip
+    return str(tree), report
+
+
 def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
     state,
     toolbox,
@@ -237,7 +265,11 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
     and the generation's log entry as a plain dict. ``extra_step(population,
     toolbox, generation)`` (contextual GP's specialization or refinement) may
     return new individuals, which take the place of as many offspring; it runs
-    with the run's random state, after variation.
+    with the run's random state, after variation. With ``config.polish`` =
+    ``G``, every ``G`` th generation's best program is polished
+    (:func:`polish_step`) and the program it ends with takes the first offspring's
+    place in every later population; the log entry of a polish has a
+    ``polish`` line (a string: the ``Logbook`` would make a dict a chapter).
     """
     stats = stats or statistics()
     config = toolbox.config
@@ -275,6 +307,11 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
             random_state = random.getstate()
         finally:
             random.setstate(saved)
+        polished, report = state.extra.get("polished"), None
+        if config.polish and (state.generation + 1) % config.polish == 0:
+            polished, report = polish_step(population, toolbox, state.generation, polished, chunks)
+        if config.polish and polished is not None:
+            offspring[0] = polished_individual(polished, toolbox)
         for elite in hall_of_fame[:keep]:
             child = toolbox.clone(elite)
             del child.fitness.values
@@ -284,11 +321,15 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
         entry = dict(
             gen=state.generation, nevals=nevals, best=best_rates(best), seconds=seconds, **record
         )
+        if report is not None:
+            entry["polish"] = report.text()
         state.population, state.hall_of_fame, state.random_state = (
             offspring,
             hall_of_fame,
             random_state,
         )
+        if polished is not None:
+            state.extra = {**state.extra, "polished": polished}
         state.logbook.record(**entry)
         state.generation += 1
         state.elapsed += seconds

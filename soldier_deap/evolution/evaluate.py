@@ -111,6 +111,7 @@ class EvalTask:
     generation: int
     programs: tuple  # behaviour lines (str), or tuples of (point, line) genes
     packed: object = None  # or, for programs without contexts, their engine.lower.Pack
+    first_battle: int | None = None  # the battles' first index, if not the generation's
 
 
 @lru_cache(maxsize=8)
@@ -297,13 +298,15 @@ def run_task(task):
     if parallel.scoop_running():
         parallel.worker_init()  # one engine thread per SCOOP process, or they oversubscribe
     values = scores.get_fitness(task.spec.fitness).values
+    first = task.first_battle
     if task.packed is not None:  # lowered in the root: nothing to parse
-        first = task.spec.first_battle(task.generation)
+        if first is None:
+            first = task.spec.first_battle(task.generation)
         evaluated = _fast_evaluations(task.spec, first, packed=task.packed)
     else:
         rules, pset, _ = _context(task.spec)
         individuals = [from_task_item(item, pset) for item in task.programs]
-        evaluated = evaluations_of(individuals, task.spec, task.generation)
+        evaluated = evaluations_of(individuals, task.spec, task.generation, first)
     return [
         (values(t), t.to_dict(), None if cases is None else cases.tobytes())
         for t, cases in evaluated

@@ -94,6 +94,22 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         help="play the 10 best of each generation on B more battles (from --preset)",
     )
     parser.add_argument(
+        "--polish",
+        type=non_negative_int,
+        default=None,
+        metavar="G",
+        help="every G generations, race every guard edit of the best program and keep the"
+        " winner (a local search; from --preset; 0: never)",
+    )
+    parser.add_argument(
+        "--polish-battles",
+        type=positive_int,
+        default=200,
+        metavar="B",
+        help="battles of a polish race's first stage; the next two play 10 B and 100 B"
+        " (default 200)",
+    )
+    parser.add_argument(
         "--population", type=positive_int, default=None, help="(from --preset: paper 2000)"
     )
     parser.add_argument(
@@ -252,7 +268,7 @@ def resolve_preset(args):
 
 _SEARCH = (
     "fitness", "battles", "selection", "cases", "lexicase_ties", "tournament", "islands",
-    "migrate_every", "retest", "mutation",
+    "migrate_every", "retest", "mutation", "polish", "polish_battles",
 )  # fmt: skip
 """The run options that are :class:`GPConfig` fields of the same name (and checkpoint settings)."""
 

@@ -24,6 +24,7 @@ PRESETS = {
         "islands": 1,
         "retest": 0,
         "mutation": "subtree",
+        "polish": 0,
         "specialize_start": "random",
     },
     "strong": {
@@ -37,6 +38,7 @@ PRESETS = {
         "islands": 1,
         "retest": 0,
         "mutation": "subtree",
+        "polish": 0,
         "specialize_start": "mutants",
     },
 }

@@ -28,6 +28,9 @@ def progress_line(record, fitness="", generations=None, left=None):
     best = record["best"]
     of = f" of {generations}" if generations else ""
     eta = "" if left is None else f"  ~{duration_text(left)} left"
+    polish = record.get("polish")
+    if polish is not None:
+        eta += f"\n  polish: {polish}"
     return (
         f"gen {record['gen'] + 1:4d}{of}  best {fitness_text(fitness, best['fitness'])}  "
         f"success {best['success']:6.1%}  perfect {best['perfect']:6.1%}  "

@@ -21,7 +21,7 @@ from soldier_deap.argtypes import (
 )
 from soldier_deap.atomic import dumps, write_json, write_text
 from soldier_deap.evolution import folders, parallel
-from soldier_deap.evolution.algorithms import describe, eaSoldier, new_state
+from soldier_deap.evolution.algorithms import describe, eaSoldier, new_state, polished_individual
 from soldier_deap.evolution.cgp import CGPConfig, cgp_extra_step, make_cgp_toolbox, tied_toolbox
 from soldier_deap.evolution.checkpoint import (
     Pacer,
@@ -42,6 +42,7 @@ from soldier_deap.evolution.progress import progress_line, what_next
 from soldier_deap.evolution.toolbox import make_toolbox
 from soldier_deap.programs.files import format_genes, save_behaviour
 from soldier_deap.rules import DEFAULT_RULES
+from soldier_deap.scores import get_fitness
 
 
 def run(args, out=sys.stdout):
@@ -245,16 +246,26 @@ def finish(state, toolbox, arena, args, folder, out, interrupted=False):
     comments = [f"best of {state.generation} generations, seed {args.seed}, map {args.map}"]
     if args.validation_battles:
         candidates = list(state.hall_of_fame)
+        polished = state.extra.get("polished")
+        if polished is not None and polished not in {str(c) for c in candidates}:
+            candidates.append(polished_individual(polished, toolbox))  # the last polish's
         index, tallies = choose_champion(candidates, toolbox.spec, args.validation_battles)
         best = candidates[index]
+        if not best.fitness.valid:  # the polished program: its validation fitness
+            best.fitness.values = get_fitness(toolbox.config.fitness).values(tallies[index])
         result["validation"] = {
             "battles": args.validation_battles,
             "chosen": index,
             "success": [t.wins / t.n for t in tallies],
         }
+        which = (
+            f"hall-of-fame member {index + 1} of {len(state.hall_of_fame)}"
+            if index < len(state.hall_of_fame)
+            else "the last polish's program"
+        )
         comments.append(
-            f"champion: hall-of-fame member {index + 1} of {len(candidates)}, best on"
-            f" {args.validation_battles} validation battles"
+            f"champion: {which}, best of {len(candidates)} on {args.validation_battles}"
+            " validation battles"
         )
     best_path = os.path.join(folder, "best.txt")
     behaviour, selector, text = [best], None, None

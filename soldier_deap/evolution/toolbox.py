@@ -43,6 +43,9 @@ class GPConfig:
     retest: int = 0  # extra battles for the best of each generation (algorithms.retest)
     retest_top: int = 10  # how many of the best are retested
     mutation: str = "subtree"  # a name of operators.MUTATIONS
+    polish: int = 0  # generations between polishes of the best program (polish.py); 0: never
+    polish_battles: int = 200  # battles of a polish race's first stage (polish.race_stages)
+    polish_sizes: tuple = (2, 1, 4)  # guard slot sizes of a polish (neighbours.GUARD_SIZES)
     cxpb: float = 0.8
     mutpb: float = 0.15
     parameter_mutation: float = 1.0 / 3.0
@@ -69,6 +72,11 @@ class GPConfig:
             raise ValueError(
                 f"GPConfig.retest must be >= 0 and retest_top >= 1, got {self.retest},"
                 f" {self.retest_top}"
+            )
+        if self.polish < 0 or self.polish_battles < 1:
+            raise ValueError(
+                f"GPConfig.polish must be >= 0 and polish_battles >= 1, got {self.polish},"
+                f" {self.polish_battles}"
             )
         for name in ("battles", "init_min", "tournament", "islands", "migrate_every"):
             if getattr(self, name) < 1:

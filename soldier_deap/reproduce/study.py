@@ -92,6 +92,15 @@ CONFIGS = {
         "the `strong` preset with the strongly typed set and the `close` case scores",
         _strong("--set", "typed", "--cases", "close"),
     ),
+    "strong-polish": (
+        "the `strong` preset, the best program polished every 100 generations (every guard"
+        " edit of its actions raced on common battles, the winner kept)",
+        _strong("--polish", "100"),
+    ),
+    "strong-typed-polish": (
+        "the `strong` preset with the strongly typed set, polished every 100 generations",
+        _strong("--set", "typed", "--polish", "100"),
+    ),
     "strong-small-survive": (
         "the `strong` preset with both: the smallest of full ties, a draw above a loss",
         _strong("--lexicase-ties", "smallest", "--cases", "survive"),

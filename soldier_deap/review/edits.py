@@ -12,9 +12,8 @@ makes it worse: a step the search would have to take all at once.
 
 import dataclasses
 
-from deap import gp
-
 from soldier_deap import scores
+from soldier_deap.programs.neighbours import replace_leaves
 from soldier_deap.programs.parse import parse_program
 from soldier_deap.review.testing import test_behaviour
 from soldier_deap.rules import DEFAULT_RULES
@@ -55,27 +54,14 @@ def replace_nodes(tree, name, subtree, pset, rules=DEFAULT_RULES):
     """
     wrapped = parse_program(f"RETURN({subtree}, 0.0, 0.0, 0.0, 0.0)", pset, rules)
     new = list(wrapped[wrapped.searchSubtree(1)])
-    new_height = gp.PrimitiveTree(new).height
-    depths, pending = [], [0]  # the depth of each node, walking the prefix list
     for node in tree:
-        depth = pending.pop()
-        depths.append(depth)
-        pending.extend([depth + 1] * node.arity)
-    nodes, count = [], 0
-    for i, node in enumerate(tree):
         if node.name != name:
-            nodes.append(node)
             continue
         if node.arity:
             raise ValueError(f"replace_nodes: {name} has children; only leaves are replaced")
         if new[0].ret is not node.ret:
             raise ValueError(f"replace_nodes: {subtree!r} is not of {name}'s type")
-        if depths[i] + new_height <= rules.max_height:
-            nodes.extend(new)
-            count += 1
-        else:
-            nodes.append(node)
-    return gp.PrimitiveTree(nodes), count
+    return replace_leaves(tree, name, new, rules)
 
 
 def edit_table(behaviour, arena, battles, seed=0, edits=WALK_UP_EDITS, name="SHOOT"):
