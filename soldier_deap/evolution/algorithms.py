@@ -222,23 +222,32 @@ def polished_individual(text, toolbox):
     return child
 
 
-def polish_step(population, toolbox, generation, known=None, chunks=1):
-    """Polish the best program of an evaluated ``population``; ``(text, Polished report)``.
+SETTLED_KEPT = 20
+"""How many programs whose edits lost a race a run remembers (not raced again)."""
 
-    The parents are the population's best by fitness and ``known``, the text
-    of the last polish's program, if any. Returns the text of the program
-    the polish ends with (:func:`soldier_deap.evolution.polish.polish`),
-    which the run keeps in ``state.extra["polished"]``.
+
+def polish_step(population, toolbox, generation, extra, chunks=1):
+    """Polish the best program of an evaluated ``population``; ``(new extra, Polished)``.
+
+    ``extra`` is the run's ``state.extra``: its ``"polished"`` is the text of
+    the last polish's program, ``"settled"`` the texts of the programs whose
+    edits lost a race (:func:`soldier_deap.evolution.polish.polish`). The new
+    extra holds the program the polish keeps and the settled list updated;
+    ``extra`` itself is not changed.
     """
-    parents = [max(population, key=_fitness)]
-    if known is not None and known != str(parents[0]):
-        parents.append(polished_individual(known, toolbox))
     config = toolbox.config
+    known = extra.get("polished")
+    known = None if known is None else polished_individual(known, toolbox)
+    settled = list(extra.get("settled") or ())
     tree, report = polish.polish(
-        parents, toolbox.spec, toolbox.pset, generation, toolbox.pset.rules, toolbox.map,
-        chunks, polish.race_stages(config.polish_battles), config.polish_sizes,
+        max(population, key=_fitness), known, toolbox.spec, toolbox.pset, generation,
+        toolbox.pset.rules, toolbox.map, chunks, polish.race_stages(config.polish_battles),
+        config.polish_sizes, settled,
     )  # fmt: skip
-    return str(tree), report
+    if report.parent is not None and report.leaf is None:
+        polished_text = str(max(population, key=_fitness)) if report.parent == 0 else str(known)
+        settled = (settled + [polished_text])[-SETTLED_KEPT:]
+    return {**extra, "polished": str(tree), "settled": settled}, report
 
 
 def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
@@ -307,11 +316,11 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
             random_state = random.getstate()
         finally:
             random.setstate(saved)
-        polished, report = state.extra.get("polished"), None
+        extra, report = state.extra, None
         if config.polish and (state.generation + 1) % config.polish == 0:
-            polished, report = polish_step(population, toolbox, state.generation, polished, chunks)
-        if config.polish and polished is not None:
-            offspring[0] = polished_individual(polished, toolbox)
+            extra, report = polish_step(population, toolbox, state.generation, extra, chunks)
+        if config.polish and "polished" in extra:
+            offspring[0] = polished_individual(extra["polished"], toolbox)
         for elite in hall_of_fame[:keep]:
             child = toolbox.clone(elite)
             del child.fitness.values
@@ -328,8 +337,7 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
             hall_of_fame,
             random_state,
         )
-        if polished is not None:
-            state.extra = {**state.extra, "polished": polished}
+        state.extra = extra
         state.logbook.record(**entry)
         state.generation += 1
         state.elapsed += seconds

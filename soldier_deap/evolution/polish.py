@@ -57,31 +57,39 @@ CHUNK = 4000
 
 @dataclass(frozen=True)
 class Polished:
-    """What one polish did: the parent polished, the edit kept (or ``None``), the figures.
+    """What one polish did: the program polished, the edit found (or ``None``), the figures.
 
-    ``parent`` is the index of the parent polished; ``before`` and ``after``
-    are the fitness values of the parent and of the edit on the race's last
-    stage, ``success`` their success rates there.
+    ``parent`` is the index of the parent polished (0: the population's
+    best, 1: the last polish's program; ``None``: both lost races before, so
+    nothing was raced); ``before`` and ``after`` are the fitness values of
+    the parent and of the edit on the race's last stage, ``success`` their
+    success rates there; ``kept`` is ``"edit"``, ``"best"`` or ``"known"``:
+    which program the run keeps (the better of the polish's result and the
+    last polish's program).
     """
 
-    parent: int
+    parent: int | None
     edits: int
     leaf: str | None
     guard: str | None
     before: tuple
     after: tuple | None
     success: tuple
+    kept: str
     seconds: float
 
     def text(self):
         """One line for the log: the edits raced, the winner, the success rates."""
+        if self.parent is None:
+            return "no polish: the programs to polish lost their races before"
         which = "the population's best" if self.parent == 0 else "the last polish's program"
         head = f"{self.edits} edits of {which} raced in {self.seconds:.0f} s: "
+        kept = {"edit": "", "best": "", "known": "; the last polish's program stays"}[self.kept]
         if self.leaf is None:
             rate = f" (success {self.success[0]:.1%})" if self.success else ""
-            return head + f"none beat it{rate}"
+            return head + f"none beat it{rate}{kept}"
         before, after = self.success
-        return head + f"{self.leaf} -> {self.guard}, success {before:.1%} -> {after:.1%}"
+        return head + f"{self.leaf} -> {self.guard}, success {before:.1%} -> {after:.1%}{kept}"
 
 
 def _fitnesses(trees, spec, first, map_, chunks):
@@ -139,19 +147,30 @@ def race(trees, spec, first, stages=RACE, map_=map, chunks=1):
     return best[0], (base[0], best[1][0]), (base[1], best[1][1])
 
 
-def polish(
-    parents, spec, pset, generation, rules, map_=map, chunks=1, stages=RACE,
-    sizes=neighbours.GUARD_SIZES,
-):  # fmt: skip
-    """Return ``(tree, Polished)``: the best program known after polishing ``parents``.
+def _better(a, b, spec, first, battles, map_, chunks):
+    # 0 if tree a does at least as well as tree b on the battles, else 1
+    (fa, _), (fb, _) = _fitnesses(
+        [a, b], replace(spec, battles=battles, cases=False), first, map_, chunks
+    )
+    return 0 if fa >= fb else 1
 
-    When there are several parents (the population's best and the last
-    polish's program), they first play the race's last-stage count of
-    battles and the best of them is polished. The tree returned is its
-    winning edit, or that parent itself when no edit beats it.
+
+def polish(
+    best, known, spec, pset, generation, rules, map_=map, chunks=1, stages=RACE,
+    sizes=neighbours.GUARD_SIZES, settled=(),
+):  # fmt: skip
+    """Return ``(tree, Polished)``: the program to keep after polishing ``best`` or ``known``.
+
+    The program polished is ``best`` (the population's best) or ``known``
+    (the last polish's program), leaving out those in ``settled`` (programs
+    whose edits lost a race before) and, when both remain, the better of the
+    two on the last stage's count of battles. Its guard edits race
+    (:func:`race`); the result (the winning edit, or the program itself)
+    then meets ``known`` on as many fresh battles, and the better is kept.
 
     Args:
-        parents: ``gp.PrimitiveTree`` s, the population's best first.
+        best: A ``gp.PrimitiveTree``, the population's best by fitness.
+        known: The last polish's program, or ``None``.
         spec: The run's ``EvalSpec``.
         pset: Its primitive set.
         generation: The generation (picks the race's block of battles).
@@ -160,30 +179,47 @@ def polish(
         chunks: Pieces per batch of programs (:func:`race`).
         stages: The race's stages (:data:`RACE`).
         sizes: The guards' slot sizes (:data:`soldier_deap.programs.neighbours.GUARD_SIZES`).
+        settled: Texts of programs whose edits lost a race before.
     """
     started = time.monotonic()
-    first = POLISH_FIRST_BATTLE + generation * (sum(b for b, _ in stages) + stages[-1][0])
-    parent = 0
-    if len(parents) > 1:
-        measured = _fitnesses(
-            parents, replace(spec, battles=stages[-1][0], cases=False), first, map_, chunks
+    last = stages[-1][0]
+    first = POLISH_FIRST_BATTLE + generation * (sum(b for b, _ in stages) + 2 * last)
+    if known is not None and str(known) == str(best):
+        known = None
+    parents = [(i, t) for i, t in enumerate((best, known)) if t is not None]
+    open_ = [(i, t) for i, t in parents if str(t) not in settled]
+    if not open_:
+        kept = (
+            best
+            if known is None
+            else (best, known)[_better(best, known, spec, first, last, map_, chunks)]
         )
-        parent = max(range(len(parents)), key=lambda i: (measured[i][0], -i))
-    first += stages[-1][0]
-    tree = parents[parent]
+        report = Polished(
+            None, 0, None, None, (), None, (), "best" if kept is best else "known", 0.0
+        )
+        return kept, replace(report, seconds=time.monotonic() - started)
+    if len(open_) > 1:
+        open_ = [open_[_better(best, known, spec, first, last, map_, chunks)]]
+    parent, tree = open_[0]
+    first += last
     edits = neighbours.leaf_edits(tree, pset, sizes, leaf_type=pset.main_type, rules=rules)
     trees = [tree] + [new for _, _, new in edits]
     index, (before, after), (t0, t1) = race(trees, spec, first, stages, map_, chunks)
+    first += sum(b for b, _ in stages)
+    result = tree if index == 0 else edits[index - 1][2]
+    kept, which = result, ("edit" if index else ("best", "known")[parent])
+    if known is not None and result is not known:
+        if _better(result, known, spec, first, last, map_, chunks):
+            kept, which = known, "known"
     success = () if t0 is None else (scores.rates(t0)["success"]["rate"],)
-    report = Polished(parent, len(edits), None, None, before or (), None, success, 0.0)
-    if index == 0:
-        return tree, replace(report, seconds=time.monotonic() - started)
-    leaf, nodes, new = edits[index - 1]
-    report = replace(
-        report,
-        leaf=leaf,
-        guard=str(gp.PrimitiveTree(nodes)),
-        after=after,
-        success=(success[0], scores.rates(t1)["success"]["rate"]),
-    )
-    return new, replace(report, seconds=time.monotonic() - started)
+    report = Polished(parent, len(edits), None, None, before or (), None, success, which, 0.0)
+    if index:
+        leaf, nodes, _ = edits[index - 1]
+        report = replace(
+            report,
+            leaf=leaf,
+            guard=str(gp.PrimitiveTree(nodes)),
+            after=after,
+            success=(success[0], scores.rates(t1)["success"]["rate"]),
+        )
+    return kept, replace(report, seconds=time.monotonic() - started)

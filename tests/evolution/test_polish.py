@@ -60,7 +60,7 @@ def test_a_polish_does_not_depend_on_how_its_battles_are_spread():
     )
     other = parse_program("RETURN(SHOOT, 0.0, 0.0, 0.0, 0.0)", toolbox.pset)
     stages = ((6, 8), (24, 1))
-    args = ([tree, other], toolbox.spec, toolbox.pset, 3, DEFAULT_RULES)
+    args = (tree, other, toolbox.spec, toolbox.pset, 3, DEFAULT_RULES)
     a = polish.polish(*args, stages=stages)
     b = polish.polish(*args, map, 5, stages)
     assert str(a[0]) == str(b[0]) and a[1] == replace(b[1], seconds=a[1].seconds)
@@ -68,21 +68,31 @@ def test_a_polish_does_not_depend_on_how_its_battles_are_spread():
     assert report.edits > 0 and report.parent in (0, 1)
     parent = [tree, other][report.parent]
     if report.leaf is not None:
-        assert report.guard in str(a[0]) and report.after > report.before
-        assert str(a[0]) != str(parent) and "->" in report.text()
+        assert report.after > report.before and "->" in report.text()
     else:
-        assert str(a[0]) == str(parent) and "none beat it" in report.text()
+        assert "none beat it" in report.text()
+    if report.kept == "edit":
+        assert report.guard in str(a[0]) and str(a[0]) != str(parent)
+    else:
+        assert str(a[0]) == str({"best": tree, "known": other}[report.kept])
 
 
-def test_the_better_parent_is_the_one_polished():
+def test_the_better_parent_is_polished_and_the_better_program_kept():
     toolbox = _toolbox()
     idle = parse_program("RETURN(NOTHING, 0.0, 0.0, 0.0, 0.0)", toolbox.pset)
     strong = load_behaviour("champion_typed").tree
     stages = ((2, 1), (2, 1), (200, 1))
-    _, report = polish.polish(
-        [idle, strong], toolbox.spec, toolbox.pset, 0, DEFAULT_RULES, stages=stages
-    )
+    args = (idle, strong, toolbox.spec, toolbox.pset, 0, DEFAULT_RULES)
+    _, report = polish.polish(*args, stages=stages)
     assert report.parent == 1 and "the last polish's program" in report.text()
+    # a program whose edits lost a race is not polished again; the other is,
+    # and the better of its result and the last polish's program is kept
+    tree, other = polish.polish(*args, stages=stages, settled=[str(strong)])
+    assert other.parent == 0 and other.kept == "known" and str(tree) == str(strong)
+    assert "the last polish's program stays" in other.text()
+    tree, none = polish.polish(*args, stages=stages, settled=[str(strong), str(idle)])
+    assert none.parent is None and none.edits == 0 and str(tree) == str(strong)
+    assert "no polish" in none.text()
 
 
 def test_runs_with_polish_log_each_polish_keep_its_program_and_repeat_exactly(tmp_path):
