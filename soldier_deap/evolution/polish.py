@@ -161,12 +161,13 @@ def polish(
 ):  # fmt: skip
     """Return ``(tree, Polished)``: the program to keep after polishing ``best`` or ``known``.
 
-    The program polished is ``best`` (the population's best) or ``known``
-    (the last polish's program), leaving out those in ``settled`` (programs
-    whose edits lost a race before) and, when both remain, the better of the
-    two on the last stage's count of battles. Its guard edits race
-    (:func:`race`); the result (the winning edit, or the program itself)
-    then meets ``known`` on as many fresh battles, and the better is kept.
+    The program polished is ``best`` (the population's best: each polish
+    looks at the search's newest program, a different one of the plateau
+    each time) or, when ``best`` is in ``settled`` (programs whose edits lost
+    a race before), ``known`` (the last polish's program), unless it is
+    settled too. Its guard edits race (:func:`race`); the result (the
+    winning edit, or the program itself) then meets ``known`` on the last
+    stage's count of fresh battles, and the better is kept.
 
     Args:
         best: A ``gp.PrimitiveTree``, the population's best by fitness.
@@ -198,9 +199,7 @@ def polish(
             None, 0, None, None, (), None, (), "best" if kept is best else "known", 0.0
         )
         return kept, replace(report, seconds=time.monotonic() - started)
-    if len(open_) > 1:
-        open_ = [open_[_better(best, known, spec, first, last, map_, chunks)]]
-    parent, tree = open_[0]
+    parent, tree = open_[0]  # the search's newest best, unless its edits lost a race before
     first += last
     edits = neighbours.leaf_edits(tree, pset, sizes, leaf_type=pset.main_type, rules=rules)
     trees = [tree] + [new for _, _, new in edits]

@@ -77,19 +77,20 @@ def test_a_polish_does_not_depend_on_how_its_battles_are_spread():
         assert str(a[0]) == str({"best": tree, "known": other}[report.kept])
 
 
-def test_the_better_parent_is_polished_and_the_better_program_kept():
+def test_the_newest_best_is_polished_and_the_better_program_kept():
     toolbox = _toolbox()
     idle = parse_program("RETURN(NOTHING, 0.0, 0.0, 0.0, 0.0)", toolbox.pset)
     strong = load_behaviour("champion_typed").tree
     stages = ((2, 1), (2, 1), (200, 1))
     args = (idle, strong, toolbox.spec, toolbox.pset, 0, DEFAULT_RULES)
-    _, report = polish.polish(*args, stages=stages)
-    assert report.parent == 1 and "the last polish's program" in report.text()
-    # a program whose edits lost a race is not polished again; the other is,
-    # and the better of its result and the last polish's program is kept
-    tree, other = polish.polish(*args, stages=stages, settled=[str(strong)])
-    assert other.parent == 0 and other.kept == "known" and str(tree) == str(strong)
-    assert "the last polish's program stays" in other.text()
+    # the population's best is polished, and the better of the result and the
+    # last polish's program is kept
+    tree, report = polish.polish(*args, stages=stages)
+    assert report.parent == 0 and report.kept == "known" and str(tree) == str(strong)
+    assert "the last polish's program stays" in report.text()
+    # a program whose edits lost a race is not polished again: the other is
+    tree, other = polish.polish(*args, stages=stages, settled=[str(idle)])
+    assert other.parent == 1 and "the last polish's program raced" in other.text()
     tree, none = polish.polish(*args, stages=stages, settled=[str(strong), str(idle)])
     assert none.parent is None and none.edits == 0 and str(tree) == str(strong)
     assert "no polish" in none.text()
