@@ -105,6 +105,9 @@ def tiny(argv):
         _set(argv, "--generations", "2" if "--resume" in argv else "1")
     elif script == "edits.py":  # test battles of a program and its edits
         _set(argv, "--battles", str(MAX_TEST_BATTLES))
+    elif script == "polish.py":  # a race of every guard edit, then test battles
+        _set(argv, "--battles", "1")
+        _set(argv, "--test-battles", str(MAX_TEST_BATTLES))
     elif argv[:1] in (["test"], ["show"], ["replay"]):
         battles = int(argv[argv.index("--battles") + 1]) if "--battles" in argv else 400_000
         if argv[0] != "replay":

@@ -182,6 +182,12 @@ def polish(
         sizes: The guards' slot sizes (:data:`soldier_deap.programs.neighbours.GUARD_SIZES`).
         settled: Texts of programs whose edits lost a race before.
     """
+    maps = 1 + len(spec.more_maps)
+    if stages[0][0] < maps:
+        raise ValueError(
+            f"a polish race's first stage plays {stages[0][0]} battles, fewer than the"
+            f" {maps} training maps (--polish-battles must be at least {maps})"
+        )
     started = time.monotonic()
     last = stages[-1][0]
     first = POLISH_FIRST_BATTLE + generation * (sum(b for b, _ in stages) + 2 * last)

@@ -1,6 +1,7 @@
 """Polishing (evolution.polish): the race on common battles, and the run option."""
 
 import argparse
+import json
 from dataclasses import replace
 
 import pytest
@@ -16,6 +17,11 @@ from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
 from soldier_deap.programs.files import load_behaviour
 from soldier_deap.programs.parse import parse_program
 from soldier_deap.rules import DEFAULT_RULES
+from tests.scripts import load_experiment
+
+
+def tree_pset():
+    return load_behaviour("turn_and_shoot").pset()
 
 
 def _toolbox(set_name="typed", **options):
@@ -29,6 +35,11 @@ def test_race_stages_grow_tenfold_and_refuse_nothing_to_play():
         polish.race_stages(0)
     with pytest.raises(ValueError, match="GPConfig.polish must be >= 0"):
         GPConfig(polish=-1)
+    arenas = [get_arena(name) for name in ("paper", "bunker", "corridors")]
+    spec = make_toolbox(GPConfig(battles=12), arenas).spec
+    tree = load_behaviour("turn_and_shoot").tree
+    with pytest.raises(ValueError, match="--polish-battles must be at least 3"):
+        polish.polish(tree, None, spec, tree_pset(), 0, DEFAULT_RULES, stages=((2, 1),))
 
 
 def test_the_race_keeps_a_better_program_and_only_a_better_one():
@@ -131,3 +142,17 @@ def test_the_polish_options_reach_the_run_and_its_checkpoint():
     meta = run_meta(args, config)
     assert (meta["polish"], meta["polish_battles"]) == (50, 40)
     assert resolve_preset(parser.parse_args(["--preset", "paper"])).polish == 0
+
+
+def test_the_polish_script_races_saves_and_reports(tmp_path, capsys):
+    script = load_experiment("polish")
+    out, figures = tmp_path / "winner.txt", tmp_path / "figures.json"
+    argv = ["turn_and_shoot", "--battles", "1", "--test-battles", "200"]
+    assert script.main([*argv, "--out", str(out), "--json", str(figures)]) == 0
+    printed = capsys.readouterr().out
+    assert "edits of the population's best raced" in printed
+    assert "program on 200 test battles" in printed and "winner on 200" in printed
+    winner = load_behaviour(str(out))
+    assert winner.set_name == "stack" and "polished:" in winner.comments[0]
+    data = json.loads(figures.read_text())
+    assert data["program"]["n"] == 200 and data["polish"] in printed
