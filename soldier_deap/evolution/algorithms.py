@@ -239,14 +239,14 @@ def polish_step(population, toolbox, generation, extra, chunks=1):
     known = extra.get("polished")
     known = None if known is None else polished_individual(known, toolbox)
     settled = list(extra.get("settled") or ())
+    best = max(population, key=_fitness)
     tree, report = polish.polish(
-        max(population, key=_fitness), known, toolbox.spec, toolbox.pset, generation,
+        best, known, toolbox.spec, toolbox.pset, generation,
         toolbox.pset.rules, toolbox.map, chunks, polish.race_stages(config.polish_battles),
         config.polish_sizes, settled,
     )  # fmt: skip
     if report.parent is not None and report.leaf is None:
-        polished_text = str(max(population, key=_fitness)) if report.parent == 0 else str(known)
-        settled = (settled + [polished_text])[-SETTLED_KEPT:]
+        settled = (settled + [str((best, known)[report.parent])])[-SETTLED_KEPT:]
     return {**extra, "polished": str(tree), "settled": settled}, report
 
 

@@ -132,16 +132,6 @@ class CGPConfig:
         return 0
 
     @property
-    def polish_battles(self):
-        """Battles of a polish race's first stage (of the GP settings)."""
-        return self.gp.polish_battles
-
-    @property
-    def polish_sizes(self):
-        """Guard slot sizes of a polish (of the GP settings)."""
-        return self.gp.polish_sizes
-
-    @property
     def set_name(self):
         """The primitive set's name."""
         return self.gp.set_name

@@ -4,7 +4,7 @@ The search's champions sit on a plateau whose way out is one edit of several
 nodes made at once (``docs/quality.md``): subtree mutation draws it once in
 millions, and every part of it alone loses, so no stepping stone leads there.
 Every ``polish`` generations the run therefore takes its best program (the
-population's best or the last polish's, whichever wins more battles), lists
+population's best, or the last polish's when that one's edits lost before), lists
 its guard edits (:func:`soldier_deap.programs.neighbours.leaf_edits`, tens of
 thousands), and races them on common battles of their own (:func:`race`):
 all on a few battles, the best of those on ten times more, and so on; the
