@@ -331,8 +331,45 @@ def close_cases(outcomes: Outcomes) -> np.ndarray:
     return (5 * survive_cases(outcomes).astype(np.int64) + band).astype(np.int8)
 
 
-CASE_LEVELS = {"staged": battle_cases, "survive": survive_cases, "close": close_cases}
-"""Name -> function ``Outcomes -> int8[N]``: the case scores lexicase selection can use."""
+APPROACH_CELLS = 15
+"""Cells at and beyond which a free first shot gets the least closeness (:func:`approach_cases`)."""
+
+
+def approach_cases(outcomes: Outcomes) -> np.ndarray:
+    """Return two cases a battle: its :func:`survive_cases` level, then a free shot's closeness.
+
+    Unlike :func:`close_cases`, the closeness is a case of its own, not a tie
+    breaker inside one outcome: in a random half of lexicase's order it is
+    met before the outcome, so a soldier that walks up to an enemy that has
+    not seen it before the first shot is selected even while walking up
+    still loses it battles (the stepping stone the walk-up edit lacks,
+    ``docs/quality.md``). The closeness level of a battle is ``0`` when the
+    fight did not open with a free shot (``Outcomes.unseen_shot`` -1), else
+    ``1 + max(0, APPROACH_CELLS - c)`` where ``c`` is the shot's distance
+    rounded up to whole cells (``1..15``; 15 from the next cell).
+
+    Args:
+        outcomes: ``N`` battles.
+
+    Returns:
+        ``int8[2 N]``: battle ``i``'s survive level (``0..6``) at ``2 i`` and
+        its closeness level (``0..15``) at ``2 i + 1``, so that the cases of
+        consecutive battles stay consecutive (a pack of individuals' battles
+        reshapes to one row each); higher is better.
+    """
+    shot = outcomes.unseen_shot.astype(np.int64)
+    cells = np.ceil(np.sqrt(np.maximum(shot, 0))).astype(np.int64)
+    closeness = np.where(shot < 0, 0, 1 + np.maximum(0, APPROACH_CELLS - cells))
+    return np.stack([survive_cases(outcomes), closeness.astype(np.int8)], axis=1).reshape(-1)
+
+
+CASE_LEVELS = {
+    "staged": battle_cases,
+    "survive": survive_cases,
+    "close": close_cases,
+    "approach": approach_cases,
+}
+"""Name -> function ``Outcomes -> int8[N]`` (``int8[2 N]`` for ``approach``): lexicase's cases."""
 
 
 def case_scores(outcomes: Outcomes, levels: str = "staged") -> np.ndarray:

@@ -289,7 +289,7 @@ def test_survive_cases_rank_a_draw_above_a_loss_and_keep_the_stages():
     assert {int(c) for c in cases} >= {0, 2, 4, 5, 6}  # a loss and a draw (both hit), wins
     assert np.array_equal(case_scores(o), CASE_LEVELS["staged"](o))
     with pytest.raises(
-        ValueError, match="unknown case levels 'best'; known: staged, survive, close"
+        ValueError, match="unknown case levels 'best'; known: staged, survive, close, approach"
     ):
         case_scores(o, "best")
 
@@ -312,6 +312,28 @@ def test_close_cases_keep_the_outcome_first_and_rank_a_closer_free_shot_higher()
     # outcomes made without the field have no free shots: close is survive times 5
     plain = outcomes_of([r for r, _ in HAND_BATTLES])
     assert np.array_equal(case_scores(plain, "close"), 5 * case_scores(plain, "survive"))
+
+
+def test_approach_cases_give_each_battle_its_outcome_and_a_closeness_case():
+    from soldier_deap.scores import APPROACH_CELLS, case_scores
+
+    o = outcomes_of([r for r, _ in HAND_BATTLES])
+    survive = case_scores(o, "survive")
+    shots = np.array([-1, 400, 225, 196, 9, 8, 2, 1] * (len(o) // 8 + 1))[: len(o)]
+    o.unseen_shot = shots.astype(np.int16)
+    cases = case_scores(o, "approach")
+    assert cases.dtype == np.int8 and cases.shape == (2 * len(o),)
+    assert np.array_equal(cases[0::2], survive)
+    # whole cells, rounded up: 20 and 15 cells are the floor, 15 from the next cell
+    level = {-1: 0, 400: 1, 225: 1, 196: 2, 9: 13, 8: 13, 2: 14, 1: 15}
+    assert level[1] == 1 + APPROACH_CELLS - 1
+    for i in range(len(o)):
+        assert cases[2 * i + 1] == level[int(shots[i])], i
+    # a battle's cases sit side by side, so a pack's flat cases reshape to one row each
+    double = outcomes_of([r for r, _ in HAND_BATTLES] * 2)
+    double.unseen_shot = np.concatenate([shots, shots]).astype(np.int16)
+    rows = case_scores(double, "approach").reshape(2, -1)
+    assert np.array_equal(rows[0], cases) and np.array_equal(rows[1], cases)
 
 
 def test_fitness_registry_pickles():

@@ -360,7 +360,7 @@ def evaluate_pack(packed: Pack, arena, rules: Rules, seed: int, first_battle: in
     Returns ``(tallies, case_scores)``: a list of one
     :class:`~soldier_deap.scores.Tally` per individual, equal to
     ``Tally.from_outcomes`` of its :func:`play_many` outcomes, and ``None`` or
-    (with ``cases``) ``int8 [individuals, battles]`` of
+    (with ``cases``) ``int8 [individuals, battles * k]`` (``k`` cases a battle) of
     :func:`soldier_deap.scores.case_scores`: ``cases`` is a name of
     :data:`soldier_deap.scores.CASE_LEVELS`, or ``True`` for ``"staged"``.
     """
@@ -372,4 +372,5 @@ def evaluate_pack(packed: Pack, arena, rules: Rules, seed: int, first_battle: in
     if not cases:
         return tallies, None
     whole = _outcomes(out, first_battle, individuals * battles)
-    return tallies, scores.case_scores(whole, cases).reshape(individuals, battles)
+    # a level may give a battle more than one case (scores.approach_cases)
+    return tallies, scores.case_scores(whole, cases).reshape(individuals, -1)

@@ -60,8 +60,9 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         default=None,
         choices=tuple(scores.CASE_LEVELS),
         help="lexicase's case score of a battle (from --preset): staged (not found, found,"
-        " hit, won, won unhurt), survive (a draw above a loss) or close (survive, ties broken"
-        " by how close a first shot at an enemy that did not see the soldier was)",
+        " hit, won, won unhurt), survive (a draw above a loss), close (survive, ties broken"
+        " by how close a first shot at an enemy that did not see the soldier was) or"
+        " approach (survive, and that closeness as a second case of each battle)",
     )
     parser.add_argument(
         "--lexicase-ties",

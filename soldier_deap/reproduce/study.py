@@ -92,6 +92,15 @@ CONFIGS = {
         "the `strong` preset with the strongly typed set and the `close` case scores",
         _strong("--set", "typed", "--cases", "close"),
     ),
+    "strong-approach": (
+        "the `strong` preset, lexicase's cases of a battle its outcome (a draw above a loss)"
+        " and, as a case of its own, how close a free first shot came",
+        _strong("--cases", "approach"),
+    ),
+    "strong-typed-approach": (
+        "the `strong` preset with the strongly typed set and the `approach` cases",
+        _strong("--set", "typed", "--cases", "approach"),
+    ),
     "strong-polish": (
         "the `strong` preset, the best program polished every 100 generations (every guard"
         " edit of its actions raced on common battles, the winner kept)",

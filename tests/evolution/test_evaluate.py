@@ -42,7 +42,13 @@ def plain_evaluations(population, arenas, spec, generation):
 
 
 @pytest.mark.parametrize(
-    "maps, levels", [(["paper"], True), (["paper", "bunker"], True), (["paper"], "survive")]
+    "maps, levels",
+    [
+        (["paper"], True),
+        (["paper", "bunker"], True),
+        (["paper"], "survive"),
+        (["paper", "bunker"], "approach"),
+    ],  # fmt: skip
 )
 def test_fast_tallies_and_tasks_equal_outcome_by_outcome_scoring(maps, levels):
     arenas = [get_arena(name) for name in maps]
