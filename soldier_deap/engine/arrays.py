@@ -1,7 +1,7 @@
 """The arrays the battle kernel takes, as named tuples (numba reads them by name).
 
 :mod:`.play` builds a :class:`TableArrays` and a :class:`RuleNumbers` from an
-arena and a rules object, :class:`~.lower.Pack` its :class:`ProgramArrays` and
+arena and a rules object, :class:`~.pack.Pack` its :class:`ProgramArrays` and
 :class:`SelectorArrays`; :mod:`.kernels` only reads them.
 """
 
@@ -11,7 +11,7 @@ import numpy as np
 
 
 class ProgramArrays(NamedTuple):
-    """The kernel's programs (:meth:`~.lower.Pack.program_arrays`)."""
+    """The kernel's programs (:meth:`~.pack.Pack.program_arrays`)."""
 
     code: np.ndarray  # int32 [M, 4] rows (op, a, b, c)
     consts: np.ndarray  # float64 [K]
@@ -20,7 +20,7 @@ class ProgramArrays(NamedTuple):
 
 
 class SelectorArrays(NamedTuple):
-    """The kernel's gene selectors (:meth:`~.lower.Pack.selector_arrays`, :mod:`.contexts`)."""
+    """The kernel's gene selectors (:meth:`~.pack.Pack.selector_arrays`, :mod:`.contexts`)."""
 
     kind: np.ndarray  # int64 [I], contexts.SELECT_*
     space: np.ndarray  # int64 [I], contexts.SPACE_*

@@ -25,7 +25,8 @@ from soldier_deap import contexts, rng, scores
 from soldier_deap.arena.tables import TABLE_DTYPES
 from soldier_deap.engine import jit, kernels
 from soldier_deap.engine.arrays import RuleNumbers, TableArrays
-from soldier_deap.engine.lower import Pack, distinct, lower_many, pack
+from soldier_deap.engine.batch import lower_many
+from soldier_deap.engine.pack import Pack, distinct, pack
 from soldier_deap.programs.parse import parse_program
 from soldier_deap.programs.sets import get_pset
 from soldier_deap.records import Outcomes
@@ -133,7 +134,7 @@ def run_pack(packed: Pack, arena, rules, seed, first, battles, *, hit_counts=Fal
     Returns ``(out, row_counts)``: ``out`` is ``int16 [individuals * battles, 6]``
     (:data:`kernels.OUT_COLUMNS`, individual-major); ``row_counts`` is
     ``int64 [M]`` executions per code row, or ``None`` without ``hit_counts``.
-    Without ``hit_counts``, individuals that play alike (:func:`lower.distinct`)
+    Without ``hit_counts``, individuals that play alike (:func:`.pack.distinct`)
     are played once and their rows copied: the same ``out``, fewer battles.
     """
     individuals = len(packed.gene_start) - 1

@@ -110,7 +110,7 @@ class EvalTask:
     spec: EvalSpec
     generation: int
     programs: tuple  # behaviour lines (str), or tuples of (point, line) genes
-    packed: object = None  # or, for programs without contexts, their engine.lower.Pack
+    packed: object = None  # or, for programs without contexts, their engine.pack.Pack
     first_battle: int | None = None  # the battles' first index, if not the generation's
 
 

@@ -8,7 +8,9 @@ import pytest
 
 from soldier_deap import contexts
 from soldier_deap.arena import get_arena
+from soldier_deap.engine import batch as B
 from soldier_deap.engine import lower as L
+from soldier_deap.engine import pack as P
 from soldier_deap.engine import play as fast
 from soldier_deap.evolution.algorithms import eaSoldier, new_state
 from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
@@ -55,7 +57,7 @@ def test_programs_that_play_alike_are_played_once_with_the_same_results():
     trees = trees + trees[::-1]
     arena = get_arena()
     packed = fast.prepare(trees, arena)
-    who, inverse = L.distinct(packed)
+    who, inverse = P.distinct(packed)
     assert who.tolist() == [0, 2, 3, 4, 5]
     assert inverse.tolist() == [0, 0, 1, 2, 3, 4, 4, 3, 2, 1, 0, 0]
     merged, _ = fast.run_pack(packed, arena, DEFAULT_RULES, 2, 0, size(80, 20))
@@ -69,23 +71,23 @@ def test_genes_of_contextual_individuals_are_never_merged():
     arena = get_arena()
     first = contexts.encode_first(arena)
     room = (contexts.SELECT_ROOM, 0, np.zeros((1, 1)), np.zeros(1), np.zeros(arena.n, np.int32))
-    lowered = L.lower_many([tree, tree, tree])
-    packed = L.pack([[lowered[0]], [lowered[1]], [lowered[2]]], [first, room, first])
-    assert L.distinct(packed)[0].tolist() == [0, 1]
+    lowered = B.lower_many([tree, tree, tree])
+    packed = P.pack([[lowered[0]], [lowered[1]], [lowered[2]]], [first, room, first])
+    assert P.distinct(packed)[0].tolist() == [0, 1]
 
 
 def test_equal_hashes_are_confirmed_row_by_row(monkeypatch):
     pset, population = evolved("stack")
     packed = fast.prepare(population, get_arena())
-    honest = L.distinct(packed)
-    keys = L._behaviour_keys
+    honest = P.distinct(packed)
+    keys = P._behaviour_keys
 
     def colliding(*args):
         keys(*args)
         args[-1][:] = 7  # every hash the same
 
-    monkeypatch.setattr(L, "_behaviour_keys", colliding)
-    forced = L.distinct(packed)
+    monkeypatch.setattr(P, "_behaviour_keys", colliding)
+    forced = P.distinct(packed)
     np.testing.assert_array_equal(forced[0], honest[0])
     np.testing.assert_array_equal(forced[1], honest[1])
 

@@ -5,7 +5,9 @@ import pytest
 from deap import gp
 
 from soldier_deap.arena import get_arena
+from soldier_deap.engine import batch as B
 from soldier_deap.engine import lower as L
+from soldier_deap.engine import pack as P
 from soldier_deap.engine import play as fast
 from soldier_deap.engine.reference import Battle
 from soldier_deap.programs import closures, sets
@@ -121,7 +123,7 @@ def test_pack_relocates_addresses_and_constants():
     a = L.lower(parse(EXAMPLE, pset))
     b = L.lower(parse("RETURN(IFGTZ(ADF1, 1.5, SHOOT), 2.5, 0.0, 0.0, 0.0)", pset))
     first = np.zeros(1), np.zeros(1)
-    packed = L.pack([[a], [b]], [(0, 0, first[0], first[1], np.zeros(3, np.int32))] * 2)
+    packed = P.pack([[a], [b]], [(0, 0, first[0], first[1], np.zeros(3, np.int32))] * 2)
     base = len(a.code)
     assert packed.gene_entry.tolist() == [0, base]
     assert packed.gene_start.tolist() == [0, 1, 2]
@@ -238,11 +240,11 @@ def test_batch_lowering_equals_the_reference_lowering(set_name):
             except ValueError:
                 expected.append(None)
         valid = [t for t, e in zip(trees, expected, strict=True) if e is not None]
-        got = iter(L.lower_many(valid, registers))
+        got = iter(B.lower_many(valid, registers))
         for tree, want in zip(trees, expected, strict=True):
             if want is None:
                 with pytest.raises(ValueError):
-                    L.lower_many([tree], registers)
+                    B.lower_many([tree], registers)
                 continue
             have = next(got)
             assert L.disassemble(have) == L.disassemble(want), str(tree)
@@ -250,7 +252,7 @@ def test_batch_lowering_equals_the_reference_lowering(set_name):
             np.testing.assert_array_equal(have.consts, want.consts)
             np.testing.assert_array_equal(have.node_pc, want.node_pc)
             assert have.value_depth == want.value_depth
-    assert L.lower_many([]) == []
+    assert B.lower_many([]) == []
 
 
 def test_batch_lowering_refuses_what_the_reference_refuses():
@@ -260,13 +262,13 @@ def test_batch_lowering_refuses_what_the_reference_refuses():
     tree[adf1], tree[adf2] = pset.mapping["ADF2"], pset.mapping["ADF1"]
     good = parse(EXAMPLE, pset)
     with pytest.raises(ValueError, match="cycle"):
-        L.lower_many([good, tree])
+        B.lower_many([good, tree])
     tree = parse("RETURN(RECALL_REGISTER(7), 0.0, 0.0, 0.0, 0.0)", pset)
     with pytest.raises(ValueError, match="register 7"):
-        L.lower_many([good, tree], registers=6)
+        B.lower_many([good, tree], registers=6)
     with pytest.raises(ValueError, match="root"):
-        L.lower_many([tree[1:2]])
+        B.lower_many([tree[1:2]])
     tree = parse("RETURN(SHOOT, 0.0, 0.0, 0.0, 0.0)", pset)
     tree[2] = gp.Terminal("MYSTERY", True, tree[2].ret)
     with pytest.raises(ValueError, match="no lowering"):
-        L.lower_many([good, tree])
+        B.lower_many([good, tree])
