@@ -99,6 +99,17 @@ def share(text):
     return value
 
 
+def hit_slope(text):
+    """A hit probability's loss per cell: a number in ``0..1``, or an ``argparse`` error."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in 0..1, got {text!r}") from None
+    if not 0 <= value <= 1:
+        raise argparse.ArgumentTypeError(f"must be a loss per cell in 0..1, got {text}")
+    return value
+
+
 def delay(text):
     """Seconds between ASCII frames: a number in ``0..MAX_DELAY``."""
     try:

@@ -18,7 +18,7 @@ import numpy as np
 from deap import tools
 
 from soldier_deap import scores
-from soldier_deap.evolution import polish
+from soldier_deap.evolution import curriculum, polish
 from soldier_deap.evolution.evaluate import evaluate_population, map_shares, tallies_of
 from soldier_deap.genes import Gene
 from soldier_deap.programs.parse import parse_program
@@ -185,7 +185,7 @@ def _fitness(ind):
     return ind.fitness
 
 
-def retest(population, toolbox, generation, top, battles):
+def retest(population, toolbox, generation, top, battles, spec=None):
     """Play the ``top`` best of ``population`` on ``battles`` more battles; return them.
 
     Their fitness becomes that of their generation's battles and the extra
@@ -193,9 +193,10 @@ def retest(population, toolbox, generation, top, battles):
     the champion are chosen on ``spec.battles + battles`` battles instead of
     the few every individual plays. The extra battles of generation ``g`` are
     indices ``RETEST_FIRST_BATTLE + g * battles ..``, neither training,
-    validation nor test battles. Ties keep the population's order.
+    validation nor test battles. Ties keep the population's order. ``spec``
+    (default ``toolbox.spec``) is the generation's (:mod:`.curriculum`).
     """
-    spec = toolbox.spec
+    spec = toolbox.spec if spec is None else spec
     order = sorted(range(len(population)), key=lambda i: population[i].fitness, reverse=True)
     chosen = [population[i] for i in order[:top]]
     extra = tallies_of(
@@ -279,6 +280,8 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
     (:func:`polish_step`) and the program it ends with takes the first offspring's
     place in every later population; the log entry of a polish has a
     ``polish`` line (a string: the ``Logbook`` would make a dict a chapter).
+    With ``config.curriculum`` = ``G``, generations before ``G`` train on the
+    rules :func:`.curriculum.spec_at` gives (polishing keeps the run's rules).
     """
     stats = stats or statistics()
     config = toolbox.config
@@ -288,11 +291,10 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
         # leaves it as the last checkpoint holds it. (The population's fitnesses are
         # set in place, but every generation evaluates every individual afresh.)
         population = state.population
-        nevals = evaluate_population(
-            population, toolbox.spec, state.generation, toolbox.map, chunks
-        )
+        spec = curriculum.spec_at(toolbox.spec, config, state.generation)
+        nevals = evaluate_population(population, spec, state.generation, toolbox.map, chunks)
         if config.retest:
-            retest(population, toolbox, state.generation, config.retest_top, config.retest)
+            retest(population, toolbox, state.generation, config.retest_top, config.retest, spec)
         hall_of_fame = copy.deepcopy(state.hall_of_fame)
         hall_of_fame.update(population)
         best = max(population, key=lambda ind: ind.fitness)

@@ -77,6 +77,11 @@ class CGPConfig:
 
     def __post_init__(self):
         """Validate the settings; errors name the field and the value."""
+        if self.gp.curriculum:
+            raise ValueError(
+                f"a curriculum of rules (curriculum {self.gp.curriculum}) is for single programs;"
+                " contextual GP's specialization compares genes on the run's own rules"
+            )
         spec = ContextSpec.from_text(self.context)
         if spec.has_points and self.genes < 1:
             raise ValueError(f"CGPConfig.genes must be >= 1, got {self.genes}")
@@ -129,6 +134,11 @@ class CGPConfig:
     @property
     def polish(self):
         """Polishing is for single programs: never in contextual GP."""
+        return 0
+
+    @property
+    def curriculum(self):
+        """A curriculum of rules is for single programs: never in contextual GP."""
         return 0
 
     @property

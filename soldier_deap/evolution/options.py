@@ -13,7 +13,13 @@ import dataclasses
 
 from soldier_deap import scores
 from soldier_deap.arena import DEFAULT_MAP
-from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes, share
+from soldier_deap.argtypes import (
+    hit_slope,
+    non_negative_int,
+    positive_int,
+    positive_minutes,
+    share,
+)
 from soldier_deap.evolution import presets, selection
 from soldier_deap.evolution.cgp import CGPConfig
 from soldier_deap.evolution.operators import MUTATIONS
@@ -109,6 +115,22 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         metavar="B",
         help="battles of a polish race's first stage; the next two play 10 B and 100 B"
         " (default 200)",
+    )
+    parser.add_argument(
+        "--curriculum",
+        type=non_negative_int,
+        default=None,
+        metavar="G",
+        help="train the first G generations on rules whose hit probability falls faster with"
+        " distance, eased linearly back to the rules' own (from --preset; 0: never)",
+    )
+    parser.add_argument(
+        "--curriculum-slope",
+        type=hit_slope,
+        default=0.08,
+        metavar="S",
+        help="the hit probability's loss per cell that a curriculum starts from (default 0.08;"
+        " the rules' own is 0.04)",
     )
     parser.add_argument(
         "--population", type=positive_int, default=None, help="(from --preset: paper 2000)"
@@ -269,7 +291,8 @@ def resolve_preset(args):
 
 _SEARCH = (
     "fitness", "battles", "selection", "cases", "lexicase_ties", "tournament", "islands",
-    "migrate_every", "retest", "mutation", "polish", "polish_battles",
+    "migrate_every", "retest", "mutation", "polish", "polish_battles", "curriculum",
+    "curriculum_slope",
 )  # fmt: skip
 """The run options that are :class:`GPConfig` fields of the same name (and checkpoint settings)."""
 

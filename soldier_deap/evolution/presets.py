@@ -25,6 +25,7 @@ PRESETS = {
         "retest": 0,
         "mutation": "subtree",
         "polish": 0,
+        "curriculum": 0,
         "specialize_start": "random",
     },
     "strong": {
@@ -39,6 +40,7 @@ PRESETS = {
         "retest": 0,
         "mutation": "subtree",
         "polish": 0,
+        "curriculum": 0,
         "specialize_start": "mutants",
     },
 }

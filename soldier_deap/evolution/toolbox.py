@@ -46,6 +46,8 @@ class GPConfig:
     polish: int = 0  # generations between polishes of the best program (polish.py); 0: never
     polish_battles: int = 200  # battles of a polish race's first stage (polish.race_stages)
     polish_sizes: tuple = (2, 1, 4)  # guard slot sizes of a polish (neighbours.GUARD_SIZES)
+    curriculum: int = 0  # generations of a curriculum of rules (curriculum.py); 0: none
+    curriculum_slope: float = 0.08  # hit_slope a curriculum starts from
     cxpb: float = 0.8
     mutpb: float = 0.15
     parameter_mutation: float = 1.0 / 3.0
@@ -77,6 +79,11 @@ class GPConfig:
             raise ValueError(
                 f"GPConfig.polish must be >= 0 and polish_battles >= 1, got {self.polish},"
                 f" {self.polish_battles}"
+            )
+        if self.curriculum < 0 or not self.curriculum_slope >= 0.0:
+            raise ValueError(
+                f"GPConfig.curriculum must be >= 0 and curriculum_slope >= 0, got"
+                f" {self.curriculum}, {self.curriculum_slope}"
             )
         for name in ("battles", "init_min", "tournament", "islands", "migrate_every"):
             if getattr(self, name) < 1:

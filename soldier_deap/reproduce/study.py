@@ -101,6 +101,20 @@ CONFIGS = {
         "the `strong` preset with the strongly typed set and the `approach` cases",
         _strong("--set", "typed", "--cases", "approach"),
     ),
+    "strong-typed-approach-mixed": (
+        "the `strong` preset with the strongly typed set, the `approach` cases and mixed"
+        " mutation (a guard can be wrapped round an action in one step)",
+        _strong("--set", "typed", "--cases", "approach", "--mutation", "mixed"),
+    ),
+    "strong-curriculum": (
+        "the `strong` preset, its first 200 generations trained on rules whose hit probability"
+        " falls twice as fast with distance (0.08 a cell), eased linearly to the rules' own",
+        _strong("--curriculum", "200"),
+    ),
+    "strong-typed-curriculum": (
+        "the `strong` preset with the strongly typed set and the curriculum of 200 generations",
+        _strong("--set", "typed", "--curriculum", "200"),
+    ),
     "strong-polish": (
         "the `strong` preset, the best program polished every 100 generations (every guard"
         " edit of its actions raced on common battles, the winner kept)",

@@ -1,0 +1,62 @@
+"""A curriculum of rules: training battles in which a shot from afar is worth less at first.
+
+Every run since issue 13 ends on the same plateau: its soldiers shoot on sight
+from about ten cells, where a hit is a coin toss, and none walks up to an enemy
+that has not seen it, although that is worth seven points or more
+(``docs/quality.md``). Under the default rules no step towards walking up pays:
+walking up before the guard that stops it when seen walks into fire. Under
+rules where the hit probability falls faster with distance (RULES 5's
+``hit_slope``), walking up pays by itself, guard or no guard, because the
+enemy's shots from afar rarely hit either.
+
+So a curriculum (incremental evolution, the shaping of Gomez and Miikkulainen,
+1997): the first ``G`` generations of a run train on rules whose ``hit_slope``
+starts at ``start`` and goes linearly to the rules' own value, reached at
+generation ``G``; from then on, the run trains on the rules themselves. The
+schedule is a function of the generation alone, so a seed still fixes a run,
+with or without SCOOP and after a resume. Validation, the champion's choice,
+polishing and every test use the rules themselves.
+"""
+
+from dataclasses import replace
+
+from soldier_deap.rules import Rules
+
+DEFAULT_START_SLOPE = 0.08
+"""The ``hit_slope`` a curriculum starts from: twice the default, a hit at ten cells as rare as
+the floor allows (``0.9 - 0.08 * 10 = 0.1``)."""
+
+
+def rules_at(rules, start_slope, generations, generation):
+    """The rules of training generation ``generation`` under a curriculum.
+
+    Args:
+        rules: The run's :class:`~soldier_deap.rules.Rules`.
+        start_slope: ``hit_slope`` at generation 0 (a float >= 0).
+        generations: The generations the curriculum lasts, ``G`` (an int; 0:
+            no curriculum).
+        generation: The generation (an int >= 0).
+
+    Returns:
+        ``rules`` itself from generation ``G`` on (and when ``G`` is 0); before,
+        ``rules`` with ``hit_slope = start + (rules.hit_slope - start) * g / G``.
+    """
+    if generations <= 0 or generation >= generations:
+        return rules
+    share = generation / generations
+    return replace(rules, hit_slope=start_slope + (rules.hit_slope - start_slope) * share)
+
+
+def spec_at(spec, config, generation):
+    """The :class:`~soldier_deap.evolution.evaluate.EvalSpec` of training generation ``generation``.
+
+    ``config`` is the run's ``GPConfig`` (its ``curriculum`` and
+    ``curriculum_slope``); without a curriculum, ``spec`` itself.
+    """
+    if not getattr(config, "curriculum", 0):
+        return spec
+    rules = Rules.from_dict(dict(spec.rules))
+    scheduled = rules_at(rules, config.curriculum_slope, config.curriculum, generation)
+    if scheduled is rules:
+        return spec
+    return replace(spec, rules=tuple(sorted(scheduled.to_dict().items())))
