@@ -22,9 +22,11 @@ from dataclasses import replace
 
 from soldier_deap.rules import Rules
 
-DEFAULT_START_SLOPE = 0.08
-"""The ``hit_slope`` a curriculum starts from: twice the default, a hit at ten cells as rare as
-the floor allows (``0.9 - 0.08 * 10 = 0.1``)."""
+DEFAULT_START_SLOPE = 0.12
+"""The ``hit_slope`` a curriculum starts from: three times the default. Measured on the shipped
+typed champion (20,000 battles, ``docs/quality.md``): from 0.12 on, walking up and shooting from
+the next cell, even into the enemy's fire, wins more than shooting on sight (56.6% against
+54.0%; at 0.08, 54.4% against 56.5%), so the walk-up's first part pays by itself."""
 
 
 def rules_at(rules, start_slope, generations, generation):

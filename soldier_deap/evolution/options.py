@@ -20,7 +20,7 @@ from soldier_deap.argtypes import (
     positive_minutes,
     share,
 )
-from soldier_deap.evolution import presets, selection
+from soldier_deap.evolution import curriculum, presets, selection
 from soldier_deap.evolution.cgp import CGPConfig
 from soldier_deap.evolution.operators import MUTATIONS
 from soldier_deap.evolution.techniques import TECHNIQUES, script_fitness
@@ -127,10 +127,10 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
     parser.add_argument(
         "--curriculum-slope",
         type=hit_slope,
-        default=0.08,
+        default=curriculum.DEFAULT_START_SLOPE,
         metavar="S",
-        help="the hit probability's loss per cell that a curriculum starts from (default 0.08;"
-        " the rules' own is 0.04)",
+        help="the hit probability's loss per cell that a curriculum starts from (default"
+        f" {curriculum.DEFAULT_START_SLOPE}; the rules' own is {DEFAULT_RULES.hit_slope})",
     )
     parser.add_argument(
         "--population", type=positive_int, default=None, help="(from --preset: paper 2000)"

@@ -18,6 +18,7 @@ from deap import base, creator, gp, tools
 
 from soldier_deap import scores
 from soldier_deap.evolution import operators, selection
+from soldier_deap.evolution.curriculum import DEFAULT_START_SLOPE
 from soldier_deap.evolution.evaluate import EvalSpec, Evaluator
 from soldier_deap.programs import sets
 from soldier_deap.rules import DEFAULT_RULES
@@ -47,7 +48,7 @@ class GPConfig:
     polish_battles: int = 200  # battles of a polish race's first stage (polish.race_stages)
     polish_sizes: tuple = (2, 1, 4)  # guard slot sizes of a polish (neighbours.GUARD_SIZES)
     curriculum: int = 0  # generations of a curriculum of rules (curriculum.py); 0: none
-    curriculum_slope: float = 0.08  # hit_slope a curriculum starts from
+    curriculum_slope: float = DEFAULT_START_SLOPE  # the hit_slope a curriculum starts from
     cxpb: float = 0.8
     mutpb: float = 0.15
     parameter_mutation: float = 1.0 / 3.0

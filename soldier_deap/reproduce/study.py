@@ -107,13 +107,14 @@ CONFIGS = {
         _strong("--set", "typed", "--cases", "approach", "--mutation", "mixed"),
     ),
     "strong-curriculum": (
-        "the `strong` preset, its first 200 generations trained on rules whose hit probability"
-        " falls twice as fast with distance (0.08 a cell), eased linearly to the rules' own",
-        _strong("--curriculum", "200"),
+        "the `strong` preset, its first 300 generations trained on rules whose hit probability"
+        " falls three times as fast with distance (0.12 a cell), eased linearly to the rules'"
+        " own",
+        _strong("--curriculum", "300"),
     ),
     "strong-typed-curriculum": (
-        "the `strong` preset with the strongly typed set and the curriculum of 200 generations",
-        _strong("--set", "typed", "--curriculum", "200"),
+        "the `strong` preset with the strongly typed set and the curriculum of 300 generations",
+        _strong("--set", "typed", "--curriculum", "300"),
     ),
     "strong-polish": (
         "the `strong` preset, the best program polished every 100 generations (every guard"

@@ -9,7 +9,6 @@ import pytest
 from soldier_deap import contexts
 from soldier_deap.arena import get_arena
 from soldier_deap.engine import batch as B
-from soldier_deap.engine import lower as L
 from soldier_deap.engine import pack as P
 from soldier_deap.engine import play as fast
 from soldier_deap.evolution.algorithms import eaSoldier, new_state
