@@ -110,6 +110,17 @@ def hit_slope(text):
     return value
 
 
+def probability(text):
+    """A probability: a number in ``0..1``, or an ``argparse`` error naming the value."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a probability in 0..1, got {text!r}") from None
+    if not 0 <= value <= 1:
+        raise argparse.ArgumentTypeError(f"must be a probability in 0..1, got {text}")
+    return value
+
+
 def delay(text):
     """Seconds between ASCII frames: a number in ``0..MAX_DELAY``."""
     try:

@@ -18,6 +18,7 @@ from soldier_deap.argtypes import (
     non_negative_int,
     positive_int,
     positive_minutes,
+    probability,
     share,
 )
 from soldier_deap.evolution import curriculum, presets, selection
@@ -131,6 +132,15 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         metavar="S",
         help="the hit probability's loss per cell that a curriculum starts from (default"
         f" {curriculum.DEFAULT_START_SLOPE}; the rules' own is {DEFAULT_RULES.hit_slope})",
+    )
+    parser.add_argument(
+        "--curriculum-floor",
+        type=probability,
+        default=None,
+        metavar="P",
+        help="the lowest hit probability a curriculum starts from, eased like the slope"
+        f" (default: the rules' own {DEFAULT_RULES.hit_floor} throughout; 0: a shot from afar"
+        " never hits at first)",
     )
     parser.add_argument(
         "--population", type=positive_int, default=None, help="(from --preset: paper 2000)"
@@ -292,7 +302,7 @@ def resolve_preset(args):
 _SEARCH = (
     "fitness", "battles", "selection", "cases", "lexicase_ties", "tournament", "islands",
     "migrate_every", "retest", "mutation", "polish", "polish_battles", "curriculum",
-    "curriculum_slope",
+    "curriculum_slope", "curriculum_floor",
 )  # fmt: skip
 """The run options that are :class:`GPConfig` fields of the same name (and checkpoint settings)."""
 

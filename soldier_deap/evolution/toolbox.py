@@ -49,6 +49,7 @@ class GPConfig:
     polish_sizes: tuple = (2, 1, 4)  # guard slot sizes of a polish (neighbours.GUARD_SIZES)
     curriculum: int = 0  # generations of a curriculum of rules (curriculum.py); 0: none
     curriculum_slope: float = DEFAULT_START_SLOPE  # the hit_slope a curriculum starts from
+    curriculum_floor: float | None = None  # the hit_floor it starts from (None: the rules')
     cxpb: float = 0.8
     mutpb: float = 0.15
     parameter_mutation: float = 1.0 / 3.0
@@ -85,6 +86,10 @@ class GPConfig:
             raise ValueError(
                 f"GPConfig.curriculum must be >= 0 and curriculum_slope >= 0, got"
                 f" {self.curriculum}, {self.curriculum_slope}"
+            )
+        if self.curriculum_floor is not None and not 0.0 <= self.curriculum_floor <= 1.0:
+            raise ValueError(
+                f"GPConfig.curriculum_floor must be None or in [0, 1], got {self.curriculum_floor}"
             )
         for name in ("battles", "init_min", "tournament", "islands", "migrate_every"):
             if getattr(self, name) < 1:

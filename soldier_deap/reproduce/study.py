@@ -116,6 +116,16 @@ CONFIGS = {
         "the `strong` preset with the strongly typed set and the curriculum of 300 generations",
         _strong("--set", "typed", "--curriculum", "300"),
     ),
+    "strong-range": (
+        "the `strong` preset, its first 300 generations trained on rules under which a shot"
+        " from afar never hits (floor 0, 0.12 a cell: nothing beyond 7 cells), eased linearly"
+        " to the rules' own",
+        _strong("--curriculum", "300", "--curriculum-floor", "0"),
+    ),
+    "strong-typed-range": (
+        "the `strong` preset with the strongly typed set and the range curriculum",
+        _strong("--set", "typed", "--curriculum", "300", "--curriculum-floor", "0"),
+    ),
     "strong-polish": (
         "the `strong` preset, the best program polished every 100 generations (every guard"
         " edit of its actions raced on common battles, the winner kept)",

@@ -24,9 +24,12 @@ def test_the_slope_starts_where_told_and_reaches_the_rules_own_at_generation_g()
     for g in (4, 5, 100):
         assert curriculum.rules_at(rules, 0.25, 4, g) is rules
     assert curriculum.rules_at(rules, 0.25, 0, 0) is rules  # no curriculum
-    # nothing but the slope changes
+    # nothing but the slope changes, unless a floor is given: then it is eased alike
     eased = curriculum.rules_at(rules, 0.25, 4, 1)
     assert replace(eased, hit_slope=rules.hit_slope) == rules
+    floors = [curriculum.rules_at(rules, 0.25, 4, g, start_floor=0.0).hit_floor for g in range(5)]
+    assert floors == pytest.approx([0.0, 0.025, 0.05, 0.075, 0.1])
+    assert curriculum.rules_at(rules, 0.25, 4, 4, start_floor=0.0) is rules
 
 
 def test_a_spec_is_scheduled_only_while_the_curriculum_lasts():
@@ -73,9 +76,12 @@ def test_the_curriculum_options_reach_the_run_and_its_checkpoint():
     parser = add_run_arguments(argparse.ArgumentParser())
     args = resolve_preset(parser.parse_args(["--curriculum", "200", "--curriculum-slope", "0.1"]))
     config = run_config(args)
-    assert (config.curriculum, config.curriculum_slope) == (200, 0.1)
+    assert (config.curriculum, config.curriculum_slope, config.curriculum_floor) == (200, 0.1, None)
     meta = run_meta(args, config)
     assert (meta["curriculum"], meta["curriculum_slope"]) == (200, 0.1)
+    args = resolve_preset(parser.parse_args(["--curriculum", "9", "--curriculum-floor", "0"]))
+    assert run_config(args).curriculum_floor == run_meta(args, run_config(args))["curriculum_floor"]
+    assert run_config(args).curriculum_floor == 0.0
     for preset in ("paper", "strong"):
         assert resolve_preset(parser.parse_args(["--preset", preset])).curriculum == 0
     with pytest.raises(SystemExit):
@@ -87,10 +93,15 @@ def test_bad_curriculum_settings_are_refused_with_their_values(capsys):
         GPConfig(curriculum=-1)
     with pytest.raises(ValueError, match="curriculum_slope >= 0.*-0.5"):
         GPConfig(curriculum=5, curriculum_slope=-0.5)
+    with pytest.raises(ValueError, match="curriculum_floor must be None or in \\[0, 1\\], got 1.5"):
+        GPConfig(curriculum=5, curriculum_floor=1.5)
     with pytest.raises(ValueError, match="for single programs"):
         CGPConfig(gp=GPConfig(curriculum=5))
     parser = add_run_arguments(argparse.ArgumentParser())
     with pytest.raises(SystemExit):
         parser.parse_args(["--curriculum-slope", "steep"])
     assert "--curriculum-slope: expected a number in 0..1, got 'steep'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        parser.parse_args(["--curriculum-floor", "-0.1"])
+    assert "--curriculum-floor: must be a probability in 0..1, got -0.1" in capsys.readouterr().err
     assert DEFAULT_RULES.hit_slope < curriculum.DEFAULT_START_SLOPE == GPConfig().curriculum_slope

@@ -241,7 +241,7 @@ def test_retest_scores_the_best_on_more_battles():
         dict(selection="lexicase", mutation="mixed"),
         dict(selection="lexicase", cases="close", set_name="typed"),
         dict(selection="lexicase", cases="approach"),
-        dict(selection="lexicase", curriculum=3, curriculum_slope=0.2),
+        dict(selection="lexicase", curriculum=3, curriculum_slope=0.2, curriculum_floor=0.0),
         dict(selection="double"),
         dict(islands=3, migrate_every=1),
         dict(retest=20),
