@@ -126,6 +126,20 @@ CONFIGS = {
         "the `strong` preset with the strongly typed set and the range curriculum",
         _strong("--set", "typed", "--curriculum", "300", "--curriculum-floor", "0"),
     ),
+    "strong-typed-approach-range": (
+        "the `strong` preset with the strongly typed set, the `approach` cases and the range"
+        " curriculum",
+        _strong(
+            "--set",
+            "typed",
+            "--cases",
+            "approach",
+            "--curriculum",
+            "300",
+            "--curriculum-floor",
+            "0",
+        ),  # fmt: skip
+    ),
     "strong-polish": (
         "the `strong` preset, the best program polished every 100 generations (every guard"
         " edit of its actions raced on common battles, the winner kept)",
