@@ -66,7 +66,8 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         "--cases",
         default=None,
         choices=tuple(scores.CASE_LEVELS),
-        help="lexicase's case score of a battle (from --preset): staged (not found, found,"
+        help="lexicase's case score of a battle (from --preset: approach for the typed set"
+        " under strong, else staged): staged (not found, found,"
         " hit, won, won unhurt), survive (a draw above a loss), close (survive, ties broken"
         " by how close a first shot at an enemy that did not see the soldier was) or"
         " approach (survive, and that closeness as a second case of each battle)",
@@ -123,7 +124,8 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         default=None,
         metavar="G",
         help="train the first G generations on rules whose hit probability falls faster with"
-        " distance, eased linearly back to the rules' own (from --preset; 0: never)",
+        " distance, eased linearly back to the rules' own (from --preset: 300 for the typed"
+        " set under strong, else 0: never)",
     )
     parser.add_argument(
         "--curriculum-slope",
@@ -138,9 +140,9 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         type=probability,
         default=None,
         metavar="P",
-        help="the lowest hit probability a curriculum starts from, eased like the slope"
-        f" (default: the rules' own {DEFAULT_RULES.hit_floor} throughout; 0: a shot from afar"
-        " never hits at first)",
+        help="the lowest hit probability a curriculum starts from, eased like the slope (from"
+        " --preset: 0, a shot from afar never hits at first, for the typed set under strong;"
+        f" else the rules' own {DEFAULT_RULES.hit_floor} throughout)",
     )
     parser.add_argument(
         "--population", type=positive_int, default=None, help="(from --preset: paper 2000)"
@@ -291,8 +293,15 @@ def map_names(text):
 
 
 def resolve_preset(args):
-    """Fill the search settings of ``args`` left at ``None`` from ``args.preset``."""
-    preset = presets.PRESETS[getattr(args, "preset", None) or presets.DEFAULT_PRESET]
+    """Fill the search settings of ``args`` left at ``None`` from ``args.preset``.
+
+    The preset's settings are those for ``args.set_name``
+    (:func:`.presets.settings_of`).
+    """
+    preset = presets.settings_of(
+        getattr(args, "preset", None) or presets.DEFAULT_PRESET,
+        getattr(args, "set_name", None) or "stack",
+    )
     for name, value in preset.items():
         if getattr(args, name, None) is None:
             setattr(args, name, value)

@@ -9,7 +9,10 @@ so an option given on the command line still wins over its preset.
   islands, no retest; contextual specialization from random trees.
 - ``strong`` (the default): what issue 13's study found best (``docs/quality.md``):
   the ``staged-wins`` fitness, lexicase selection over the generation's battles,
-  a population of 1,000.
+  a population of 1,000; for the strongly typed set (:data:`SET_PRESETS`) also
+  the ``approach`` cases and the range curriculum, which lift its soldiers off
+  the plateau where they shoot on sight, and which the stack set's soldiers
+  cannot use (they have no distance to the enemy).
 """
 
 PRESETS = {
@@ -46,13 +49,27 @@ PRESETS = {
 }
 """Preset name -> settings (``argparse`` destinations -> values)."""
 
+SET_PRESETS = {
+    ("strong", "typed"): {"cases": "approach", "curriculum": 300, "curriculum_floor": 0.0},
+}
+"""(preset, set) -> the settings that preset changes for that primitive set."""
+
 DEFAULT_PRESET = "strong"
 """The preset of ``soldier-deap evolve`` and ``experiments/*.py`` unless told otherwise."""
 
 
-def apply_preset(parser, name, overrides=None):
-    """Make preset ``name``'s settings (then ``overrides``) the defaults of ``parser``."""
+def settings_of(name, set_name="stack"):
+    """Preset ``name``'s settings for primitive set ``set_name`` (a new dict).
+
+    Raises:
+        ValueError: For an unknown preset.
+    """
     if name not in PRESETS:
         raise ValueError(f"unknown preset {name!r}; known: {', '.join(PRESETS)}")
-    parser.set_defaults(**PRESETS[name], **(overrides or {}))
+    return {**PRESETS[name], **SET_PRESETS.get((name, set_name), {})}
+
+
+def apply_preset(parser, name, overrides=None, set_name="stack"):
+    """Make preset ``name``'s settings for ``set_name`` (then ``overrides``) the defaults."""
+    parser.set_defaults(**settings_of(name, set_name), **(overrides or {}))
     return parser

@@ -37,6 +37,13 @@ def _strong(*options):
     return ["--preset", "strong", *options]
 
 
+def _strong_typed(*options):
+    # the typed set under the `strong` preset as it was before it took the typed set's own
+    # settings (session 8): the staged case levels and no curriculum, then ``options``
+    pins = ("--cases", "staged", "--curriculum", "0", "--curriculum-floor", "0.1")
+    return _strong("--set", "typed", *pins, *options)
+
+
 CONFIGS = {
     "paper": ("the paper's settings: staged fitness, tournaments of 2", ["--preset", "paper"]),
     "wins": ("staged-wins fitness (find, then win), tournaments of 2", _wins()),
@@ -90,7 +97,7 @@ CONFIGS = {
     ),
     "strong-typed-close": (
         "the `strong` preset with the strongly typed set and the `close` case scores",
-        _strong("--set", "typed", "--cases", "close"),
+        _strong_typed("--cases", "close"),
     ),
     "strong-approach": (
         "the `strong` preset, lexicase's cases of a battle its outcome (a draw above a loss)"
@@ -99,12 +106,12 @@ CONFIGS = {
     ),
     "strong-typed-approach": (
         "the `strong` preset with the strongly typed set and the `approach` cases",
-        _strong("--set", "typed", "--cases", "approach"),
+        _strong_typed("--cases", "approach"),
     ),
     "strong-typed-approach-mixed": (
         "the `strong` preset with the strongly typed set, the `approach` cases and mixed"
         " mutation (a guard can be wrapped round an action in one step)",
-        _strong("--set", "typed", "--cases", "approach", "--mutation", "mixed"),
+        _strong_typed("--cases", "approach", "--mutation", "mixed"),
     ),
     "strong-curriculum": (
         "the `strong` preset, its first 300 generations trained on rules whose hit probability"
@@ -114,7 +121,7 @@ CONFIGS = {
     ),
     "strong-typed-curriculum": (
         "the `strong` preset with the strongly typed set and the curriculum of 300 generations",
-        _strong("--set", "typed", "--curriculum", "300"),
+        _strong_typed("--curriculum", "300"),
     ),
     "strong-range": (
         "the `strong` preset, its first 300 generations trained on rules under which a shot"
@@ -124,7 +131,7 @@ CONFIGS = {
     ),
     "strong-typed-range": (
         "the `strong` preset with the strongly typed set and the range curriculum",
-        _strong("--set", "typed", "--curriculum", "300", "--curriculum-floor", "0"),
+        _strong_typed("--curriculum", "300", "--curriculum-floor", "0"),
     ),
     "strong-typed-approach-range": (
         "the `strong` preset with the strongly typed set, the `approach` cases and the range"
@@ -147,7 +154,7 @@ CONFIGS = {
     ),
     "strong-typed-polish": (
         "the `strong` preset with the strongly typed set, polished every 100 generations",
-        _strong("--set", "typed", "--polish", "100"),
+        _strong_typed("--polish", "100"),
     ),
     "strong-small-survive": (
         "the `strong` preset with both: the smallest of full ties, a draw above a loss",
@@ -160,11 +167,11 @@ CONFIGS = {
     "strong-typed": (
         "the `strong` preset with the strongly typed set (its ENEMY_POSITION, DISTANCE_TO and"
         " MOVE_TO make walking up to the enemy before the first shot a small subtree)",
-        _strong("--set", "typed"),
+        _strong_typed(),
     ),
     "strong-typed-survive": (
         "the `strong` preset with the strongly typed set and a draw above a loss",
-        _strong("--set", "typed", "--cases", "survive"),
+        _strong_typed("--cases", "survive"),
     ),
     "strong-mixed": (
         "the `strong` preset with mixed mutation (a subtree replaced, a new condition wrapped"
@@ -173,7 +180,7 @@ CONFIGS = {
     ),
     "strong-typed-mixed": (
         "the `strong` preset with the strongly typed set and mixed mutation",
-        _strong("--set", "typed", "--mutation", "mixed"),
+        _strong_typed("--mutation", "mixed"),
     ),
     "strong-40": (
         "the `strong` preset with 40 battles a generation (down-sampled lexicase: a third of"
@@ -183,7 +190,7 @@ CONFIGS = {
     "strong-typed-40": (
         "the `strong` preset with the strongly typed set and 40 battles a generation"
         " (down-sampled lexicase: a third of the battles, more generations)",
-        _strong("--set", "typed", "--battles", "40"),
+        _strong_typed("--battles", "40"),
     ),
     **{
         f"cgp-{name}": (

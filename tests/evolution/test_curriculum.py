@@ -105,3 +105,34 @@ def test_bad_curriculum_settings_are_refused_with_their_values(capsys):
         parser.parse_args(["--curriculum-floor", "-0.1"])
     assert "--curriculum-floor: must be a probability in 0..1, got -0.1" in capsys.readouterr().err
     assert DEFAULT_RULES.hit_slope < curriculum.DEFAULT_START_SLOPE == GPConfig().curriculum_slope
+
+
+def test_the_strong_preset_gives_the_typed_set_the_approach_cases_and_the_range_curriculum():
+    from soldier_deap.evolution import presets
+    from soldier_deap.reproduce.study import CONFIGS
+
+    parser = add_run_arguments(argparse.ArgumentParser())
+
+    def resolved(argv):
+        args = resolve_preset(parser.parse_args(argv))
+        return args.cases, args.curriculum, args.curriculum_floor
+
+    assert resolved(["--set", "typed"]) == ("approach", 300, 0.0)
+    assert resolved([]) == resolved(["--set", "plain"]) == ("staged", 0, None)
+    assert resolved(["--set", "typed", "--preset", "paper"]) == ("staged", 0, None)
+    # what the command line says still wins over the preset
+    assert resolved(["--set", "typed", "--cases", "survive", "--curriculum", "0"])[:2] == (
+        "survive",
+        0,
+    )
+    assert presets.settings_of("strong", "typed")["cases"] == "approach"
+    assert presets.settings_of("strong", "stack") == presets.PRESETS["strong"]
+    with pytest.raises(ValueError, match="unknown preset 'fast'"):
+        presets.settings_of("fast", "typed")
+    # the study's typed configurations of earlier sessions keep the settings they ran with
+    _, options = CONFIGS["strong-typed"]
+    assert resolved(options) == ("staged", 0, 0.1)
+    _, options = CONFIGS["strong-typed-close"]
+    assert resolved(options)[:2] == ("close", 0)
+    _, options = CONFIGS["strong-typed-approach-range"]
+    assert resolved(options) == resolved(["--set", "typed"])
