@@ -319,7 +319,8 @@ def build_parser():
     )
     from soldier_deap.evolution.options import add_run_arguments
 
-    add_run_arguments(evolve)
+    # the typed set: its soldiers are the strongest the study found (docs/quality.md)
+    add_run_arguments(evolve, set_name="typed")
     from soldier_deap.evolution.folders import add_folder_arguments
 
     add_folder_arguments(evolve)

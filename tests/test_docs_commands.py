@@ -137,7 +137,7 @@ def test_the_pages_have_commands():
     found = {page: commands(page) for page in PAGES}
     assert len(found["README.md"]) >= 10 and len(found["docs/guide.md"]) >= 10
     # the README's main command, the last of its && chain
-    assert commands("README.md")[0][1][:3] == [".venv/bin/soldier-deap", "evolve", "--population"]
+    assert commands("README.md")[0][1][:3] == [".venv/bin/soldier-deap", "evolve", "--minutes"]
 
 
 def test_tiny_keeps_every_option_but_the_budget():
