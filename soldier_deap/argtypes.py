@@ -99,26 +99,27 @@ def share(text):
     return value
 
 
-def hit_slope(text):
-    """A hit probability's loss per cell: a number in ``0..1``, or an ``argparse`` error."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in 0..1, got {text!r}") from None
-    if not 0 <= value <= 1:
-        raise argparse.ArgumentTypeError(f"must be a loss per cell in 0..1, got {text}")
-    return value
+def unit_float(kind, what):
+    """An ``argparse`` type: a number in ``0..1``; errors say ``kind`` or ``what`` it must be."""
+
+    def check(text):
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {kind} in 0..1, got {text!r}") from None
+        if not 0 <= value <= 1:
+            raise argparse.ArgumentTypeError(f"must be {what} in 0..1, got {text}")
+        return value
+
+    check.__name__ = "unit_float"
+    return check
 
 
-def probability(text):
-    """A probability: a number in ``0..1``, or an ``argparse`` error naming the value."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a probability in 0..1, got {text!r}") from None
-    if not 0 <= value <= 1:
-        raise argparse.ArgumentTypeError(f"must be a probability in 0..1, got {text}")
-    return value
+hit_slope = unit_float("a number", "a loss per cell")
+"""A hit probability's loss per cell: a number in ``0..1``."""
+
+probability = unit_float("a probability", "a probability")
+"""A probability: a number in ``0..1``."""
 
 
 def delay(text):

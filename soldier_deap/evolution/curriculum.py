@@ -66,7 +66,7 @@ def spec_at(spec, config, generation):
     ``curriculum_slope`` and ``curriculum_floor``); without a curriculum,
     ``spec`` itself.
     """
-    if not getattr(config, "curriculum", 0):
+    if not config.curriculum:
         return spec
     rules = Rules.from_dict(dict(spec.rules))
     scheduled = rules_at(

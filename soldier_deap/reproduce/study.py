@@ -22,6 +22,7 @@ import numpy as np
 from soldier_deap.atomic import write_json, write_text
 from soldier_deap.reproduce import techniques
 from soldier_deap.reproduce.techniques import RATES, read_json, read_log
+from soldier_deap.rules import DEFAULT_RULES
 
 TRAPPED_BELOW = 0.20
 """A run whose champion wins less than this share of its test battles is *trapped*."""
@@ -37,10 +38,16 @@ def _strong(*options):
     return ["--preset", "strong", *options]
 
 
+_OWN_FLOOR = str(DEFAULT_RULES.hit_floor)
+# the typed set's default settings since session 8 (presets.SET_PRESETS), spelt out so the
+# configuration keeps its meaning if the preset changes again
+_APPROACH_RANGE = ("--cases", "approach", "--curriculum", "300", "--curriculum-floor", "0")
+
+
 def _strong_typed(*options):
     # the typed set under the `strong` preset as it was before it took the typed set's own
     # settings (session 8): the staged case levels and no curriculum, then ``options``
-    pins = ("--cases", "staged", "--curriculum", "0", "--curriculum-floor", "0.1")
+    pins = ("--cases", "staged", "--curriculum", "0", "--curriculum-floor", _OWN_FLOOR)
     return _strong("--set", "typed", *pins, *options)
 
 
@@ -136,16 +143,7 @@ CONFIGS = {
     "strong-typed-approach-range": (
         "the `strong` preset with the strongly typed set, the `approach` cases and the range"
         " curriculum",
-        _strong(
-            "--set",
-            "typed",
-            "--cases",
-            "approach",
-            "--curriculum",
-            "300",
-            "--curriculum-floor",
-            "0",
-        ),  # fmt: skip
+        _strong("--set", "typed", *_APPROACH_RANGE),
     ),
     "strong-polish": (
         "the `strong` preset, the best program polished every 100 generations (every guard"
