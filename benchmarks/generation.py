@@ -173,7 +173,11 @@ def _run_child(args, code, scoop):
     if not scoop:
         cmd += ["--threads", "2"]
     env = dict(os.environ, PYTHONPATH=os.path.abspath(code))
-    done = subprocess.run(cmd, capture_output=True, text=True, env=env, check=False)
+    # in the code's own folder: SCOOP's workers put their working folder first on the
+    # path, so from elsewhere they would import whatever soldier_deap lives there
+    done = subprocess.run(
+        cmd, capture_output=True, text=True, env=env, check=False, cwd=os.path.abspath(code)
+    )
     lines = [x for x in done.stdout.splitlines() if x.startswith("{")]
     if done.returncode != 0 or not lines:
         raise SystemExit(f"{' '.join(cmd)} failed:\n{done.stdout}\n{done.stderr}")
