@@ -140,6 +140,10 @@ CONFIGS = {
         "the `strong` preset with the strongly typed set and the range curriculum",
         _strong_typed("--curriculum", "300", "--curriculum-floor", "0"),
     ),
+    "strong-approach-range": (
+        "the `strong` preset, the `approach` cases and the range curriculum",
+        _strong(*_APPROACH_RANGE),
+    ),
     "strong-typed-approach-range": (
         "the `strong` preset with the strongly typed set, the `approach` cases and the range"
         " curriculum",

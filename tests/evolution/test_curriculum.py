@@ -136,3 +136,7 @@ def test_the_strong_preset_gives_the_typed_set_the_approach_cases_and_the_range_
     assert resolved(options)[:2] == ("close", 0)
     _, options = CONFIGS["strong-typed-approach-range"]
     assert resolved(options) == resolved(["--set", "typed"])
+    # the stack set's approach-range configuration has the typed set's default settings
+    _, options = CONFIGS["strong-approach-range"]
+    assert resolved(options) == ("approach", 300, 0.0)
+    assert "--set" not in options
