@@ -211,6 +211,11 @@ CONFIGS = {
             ),
         )
     },
+    "strong-typed-approach-range-3maps": (
+        "the `strong` preset with the strongly typed set, the `approach` cases and the range"
+        " curriculum, trained on `paper`, `bunker` and `corridors` (tested on `paper`)",
+        _strong("--set", "typed", *_APPROACH_RANGE, "--map", "paper,bunker,corridors"),
+    ),
     "strong-3maps": (
         "the `strong` preset trained on `paper`, `bunker` and `corridors` (tested on `paper`)",
         _strong("--map", "paper,bunker,corridors"),
