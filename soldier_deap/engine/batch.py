@@ -18,40 +18,25 @@ import numpy as np
 
 from soldier_deap.engine.jit import njit
 from soldier_deap.engine.lower import (
-    ACT,
-    ACTIONS,
-    ADD,
-    ADF_INDEX,
-    ANDJ,
-    BRANCHES,
-    C_X_GT,
-    C_Y_GT,
     CALL,
-    CELL_OPS,
-    CELL_TARGET,
     COND,
-    CONDITIONS,
     CONST,
     END,
     JF,
     JMP,
     JNC,
     JNGTZ,
-    LEAVES,
     MAX,
-    ORJ,
-    PUSH_TARGET,
+    OPCODES,
     RAND,
     RECALL,
     RET,
     STORE,
-    SUB,
-    UNARY,
     WALLD,
     Lowered,
     lower,
 )  # fmt: skip
-from soldier_deap.programs import sets
+from soldier_deap.programs import nodes, sets
 
 (
     K_UNKNOWN, K_CONST, K_PARAM, K_LEAF, K_COND, K_ADF, K_BIN, K_BRANCH, K_BRANCH_T,
@@ -60,35 +45,20 @@ from soldier_deap.programs import sets
 ) = range(20)  # fmt: skip
 
 
+_KINDS = {
+    "leaf": K_LEAF, "cond": K_COND, "adf": K_ADF, "bin": K_BIN, "branch": K_BRANCH,
+    "branch_t": K_BRANCH_T, "if": K_IF, "ifgtz": K_IFGTZ, "do": K_DO, "store": K_STORE,
+    "recall": K_RECALL, "walld": K_WALLD, "target": K_TARGET, "xygt": K_XYGT,
+    "unary": K_UNARY, "andor": K_ANDOR, "return": K_RETURN,
+}  # fmt: skip
+"""The node table's shapes -> this loop's kinds."""
+
+
 def _name_table():
-    """``{name: (kind, op, a)}`` of every node name the lowering knows."""
-    table = {sets.CONSTANT: (K_CONST, CONST, 0), "RETURN": (K_RETURN, 0, 0)}
-    for name, row in LEAVES.items():
-        table[name] = (K_LEAF, row[0], row[1] if len(row) > 1 else 0)
-    for name, action in ACTIONS.items():
-        table[name] = (K_LEAF, ACT, action)
-    for name, cond in CONDITIONS.items():
-        table[name] = (K_COND, COND, cond)
-    for name, k in ADF_INDEX.items():
-        table[name] = (K_ADF, CALL, k)
-    table["ADD"], table["SUBTRACT"] = (K_BIN, ADD, 0), (K_BIN, SUB, 0)
-    for name, cond in BRANCHES.items():
-        table[name] = (K_BRANCH, JNC, cond)
-    table["IFXGT"], table["IFYGT"] = (K_BRANCH_T, JNC, C_X_GT), (K_BRANCH_T, JNC, C_Y_GT)
-    table["IF"] = table["IF_NUMBER"] = (K_IF, 0, 0)
-    table["IFGTZ"] = (K_IFGTZ, JNGTZ, 0)
-    table["DO_TWO"], table["DO_THREE"] = (K_DO, 0, 2), (K_DO, 0, 3)
-    table["STORE_IN_REGISTER"] = (K_STORE, STORE, 0)
-    table["RECALL_REGISTER"] = (K_RECALL, RECALL, 0)
-    table["DISTANCE_IN_DIRECTION"] = (K_WALLD, WALLD, 0)
-    table["PUSH_TARGET_POSITION"] = (K_TARGET, PUSH_TARGET, 0)
-    table["TARGET_POSITION"] = (K_TARGET, CELL_TARGET, 0)
-    table["X_GT"], table["Y_GT"] = (K_XYGT, COND, C_X_GT), (K_XYGT, COND, C_Y_GT)
-    for name, (op, a) in CELL_OPS.items():
-        table[name] = (K_UNARY, op, a)
-    for name, op in UNARY.items():
-        table[name] = (K_UNARY, op, 0)
-    table["AND"], table["OR"] = (K_ANDOR, ANDJ, 0), (K_ANDOR, ORJ, 0)
+    """``{name: (kind, op, a)}`` of every node name the lowering knows (the node table's)."""
+    table = {sets.CONSTANT: (K_CONST, CONST, 0)}
+    for row in nodes.NODES.values():
+        table[row.name] = (_KINDS[row.shape], OPCODES[row.op] if row.op else 0, row.operand)
     return table
 
 

@@ -239,23 +239,23 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                     pc += 1
                 elif op == L.JNC or op == L.COND:
                     cond = code[4 * pc + 1]
-                    if cond == L.C_SEES:
+                    if cond == codes.C_SEES:
                         yes = gview[gface - 1, gcell]
-                    elif cond == L.C_HURT:
+                    elif cond == codes.C_HURT:
                         yes = ghealth == INJURED
-                    elif cond == L.C_SEEN:
+                    elif cond == codes.C_SEEN:
                         yes = seen
-                    elif cond == L.C_HURT_IT:
+                    elif cond == codes.C_HURT_IT:
                         yes = hurt_it
-                    elif cond == L.C_WE_SEE:
+                    elif cond == codes.C_WE_SEE:
                         yes = sees[gface - 1, gcell, bcell] and sees[bface - 1, bcell, gcell]
-                    elif cond == L.C_X_GT:
+                    elif cond == codes.C_X_GT:
                         yes = cell_xy[gcell, 0] > code[4 * pc + 2]
-                    elif cond == L.C_Y_GT:
+                    elif cond == codes.C_Y_GT:
                         yes = cell_xy[gcell, 1] > code[4 * pc + 2]
                     else:
                         top = stack_top(
-                            stk, sstart, slen, L.IWG if cond == L.C_IWG_CLOSE else L.IHB
+                            stk, sstart, slen, codes.IWG if cond == codes.C_IWG_CLOSE else codes.IHB
                         )
                         yes = top != NO_CELL and distance(cell_xy, gcell, top) < 2.0
                     if op == L.COND:
@@ -352,13 +352,15 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                         v = vstack[sp]
                         regs[a] = v
                     elif op == L.PUSH_MY:
-                        stack_push(stk, sstart, slen, L.IHB, gcell)
+                        stack_push(stk, sstart, slen, codes.IHB, gcell)
                     elif op == L.PUSH_TARGET:
                         cell = np.int64(ray_cell[gcell, (gface - 1 + a) & 7, code[4 * pc + 2]])
-                        stack_push(stk, sstart, slen, L.IWG, cell)
+                        stack_push(stk, sstart, slen, codes.IWG, cell)
                     elif op == L.PUSH_SAFE:
                         if seen:
-                            stack_push(stk, sstart, slen, L.IWG, np.int64(safe_cell[gcell, ecell]))
+                            stack_push(
+                                stk, sstart, slen, codes.IWG, np.int64(safe_cell[gcell, ecell])
+                            )
                     elif op == L.PUSH_CELL:
                         sp -= 1
                         stack_push(stk, sstart, slen, a, np.int64(vstack[sp]))
@@ -413,9 +415,9 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
             elif action >= codes.MOVE_TO_IHB:
                 dest = acell
                 if action == codes.MOVE_TO_IHB:
-                    dest = stack_top(stk, sstart, slen, L.IHB)
+                    dest = stack_top(stk, sstart, slen, codes.IHB)
                 elif action == codes.MOVE_TO_IWG:
-                    dest = stack_top(stk, sstart, slen, L.IWG)
+                    dest = stack_top(stk, sstart, slen, codes.IWG)
                 if dest != NO_CELL and dest != gcell:
                     target = np.int64(step_to[gcell, next_step[gcell, dest] - 1])
             if target == bcell:

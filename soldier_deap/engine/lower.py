@@ -20,7 +20,7 @@ first row of its code: :attr:`Lowered.node_pc` maps each tree node to that row
 
 :func:`lower` is the readable statement of the lowering, one tree at a time;
 :func:`soldier_deap.engine.batch.lower_many` gives the same code for a whole
-population at once (names to integers by the tables below, then a numba loop),
+population at once (names to integers by the node table, then a numba loop),
 and :func:`soldier_deap.engine.pack.pack` joins lowered programs into the arrays
 one kernel call plays.
 """
@@ -32,8 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from deap import gp
 
-from soldier_deap import codes
-from soldier_deap.programs import sets
+from soldier_deap.programs import nodes, sets
 
 # -- opcodes (rows of ``code``: op, a, b, c) ---------------------------------------
 OPCODE_NAMES = (
@@ -51,10 +50,9 @@ OPCODE_NAMES = (
     CELL_TOP, CELL_TARGET, COND, CLOSE_CELL, NOT, GTZ,
 ) = range(len(OPCODE_NAMES))  # fmt: skip
 
-# Conditions of JNC (jump when false) and COND (push 0.0 / 1.0); ``b`` is the threshold.
-C_HURT, C_SEES, C_SEEN, C_HURT_IT, C_WE_SEE, C_IWG_CLOSE, C_IHB_CLOSE, C_X_GT, C_Y_GT = range(9)
-IHB, IWG = 0, 1
-"""Stack operands of the TURN_TO, PUSH_CELL, DIST_TOP, POP and CELL_TOP rows."""
+OPCODES = {name: op for op, name in enumerate(OPCODE_NAMES)}
+"""Opcode name -> number. What each node lowers to is its row of the node table
+(:mod:`soldier_deap.programs.nodes`), which names its opcode."""
 
 # Which operand columns hold code addresses, and which a constant index, per opcode.
 ADDRESS_COLUMNS = np.zeros((len(OPCODE_NAMES), 4), dtype=bool)
@@ -66,40 +64,6 @@ CONST_COLUMNS[CONST, 1] = True
 
 CALL_DEPTH = 8
 """Size of the interpreter's return stack (ADF calls nest at most 4 deep)."""
-
-LEAVES = {
-    "MY_X_POS": (XPOS,), "MY_Y_POS": (YPOS,), "MY_DIRECTION": (DIR,),
-    "TURN_LEFT": (TURN, -1), "TURN_RIGHT": (TURN, 1), "TURN_AROUND": (TURN, 4),
-    "TURN_TO_IHB": (TURN_TO, IHB), "TURN_TO_IWG": (TURN_TO, IWG),
-    "PUSH_MY_POSITION": (PUSH_MY,), "PUSH_SAFE_POSITION": (PUSH_SAFE,),
-    "DISTANCE_TO_IHB": (DIST_TOP, IHB), "DISTANCE_TO_IWG": (DIST_TOP, IWG),
-    "POP_IHB": (POP, IHB), "POP_IWG": (POP, IWG),
-    "MY_POSITION": (CELL_MY,), "ENEMY_POSITION": (CELL_ENEMY,), "SAFE_POSITION": (CELL_SAFE,),
-    "TOP_IHB": (CELL_TOP, IHB), "TOP_IWG": (CELL_TOP, IWG),
-}  # fmt: skip
-ACTIONS = {
-    "MOVE_FORWARD": codes.MOVE_FORWARD, "MOVE_BACKWARD": codes.MOVE_BACKWARD,
-    "MOVE_LEFT": codes.MOVE_LEFT, "MOVE_RIGHT": codes.MOVE_RIGHT, "UNDO_MOVE": codes.UNDO_MOVE,
-    "SHOOT": codes.SHOOT, "MOVE_TO_IHB": codes.MOVE_TO_IHB, "MOVE_TO_IWG": codes.MOVE_TO_IWG,
-    "NOTHING": codes.NOTHING,
-}  # fmt: skip
-CONDITIONS = {  # typed-set boolean leaves
-    "I_AM_HURT": C_HURT, "I_CAN_SEE_IT": C_SEES, "I_HAVE_SEEN_IT": C_SEEN,
-    "I_HAVE_HURT_IT": C_HURT_IT, "WE_SEE_EACH_OTHER": C_WE_SEE,
-    "IWG_CLOSE": C_IWG_CLOSE, "IHB_CLOSE": C_IHB_CLOSE,
-}  # fmt: skip
-BRANCHES = {  # plain and stack sets: two children, a built-in condition
-    "IF_I_AM_HURT": C_HURT, "IF_I_CAN_SEE_IT": C_SEES, "IF_I_HAVE_SEEN_IT": C_SEEN,
-    "IF_I_HAVE_HURT_IT": C_HURT_IT, "IF_WE_SEE_EACH_OTHER": C_WE_SEE,
-    "IF_IWG_CLOSE": C_IWG_CLOSE, "IF_IHB_CLOSE": C_IHB_CLOSE,
-}  # fmt: skip
-THRESHOLDS = {"IFXGT": C_X_GT, "IFYGT": C_Y_GT, "X_GT": C_X_GT, "Y_GT": C_Y_GT}
-CELL_OPS = {  # typed-set nodes of one cell child: (op, a)
-    "CLOSE": (CLOSE_CELL, 0), "PUSH_IHB": (PUSH_CELL, IHB), "PUSH_IWG": (PUSH_CELL, IWG),
-    "DISTANCE_TO": (DIST_CELL, 0), "TURN_TO": (TURN_TO_CELL, 0), "MOVE_TO": (ACT_CELL, 0),
-}  # fmt: skip
-UNARY = {"NOT": NOT, "GTZ": GTZ}
-ADF_INDEX = {name: k for k, name in enumerate(sets.ADF_NAMES)}
 
 
 @dataclass(frozen=True)
@@ -165,105 +129,87 @@ class _Lowerer:
         self.code[skip][1] = len(self.code)
         return i
 
-    def node(self, i):  # noqa: C901 - one case per node kind, as closures.py has
+    def node(self, i):  # noqa: C901 - one case per shape of the node table
         """Emit the subtree at ``i``; return the index after it."""
         node = self.tree[i]
-        name = node.name
         self.node_pc[i] = len(self.code)
         if _is_constant(node):
             self.consts.append(float(node.value))
             self.emit(CONST, len(self.consts) - 1)
             self.push()
             return i + 1
-        if name in LEAVES:
-            self.emit(*LEAVES[name])
+        row = nodes.NODES.get(node.name)
+        shape = row.shape if row is not None else None
+        op = OPCODES[row.op] if row is not None and row.op else 0
+        if shape in ("leaf", "cond"):  # a sensor, turn, stack node, action or typed condition
+            self.emit(op, row.operand)
+            self.push()  # an action never runs on, but keeps the parent's depth count uniform
+            return i + 1
+        if shape == "adf":
+            self.calls.append((self.emit(CALL), row.operand, self.body))
             self.push()
             return i + 1
-        if name in ACTIONS:
-            self.emit(ACT, ACTIONS[name])
-            self.push()  # never runs on, but keeps the parent's depth count uniform
-            return i + 1
-        if name in CONDITIONS:
-            self.emit(COND, CONDITIONS[name])
-            self.push()
-            return i + 1
-        if name in ADF_INDEX:
-            self.calls.append((self.emit(CALL), ADF_INDEX[name], self.body))
-            self.push()
-            return i + 1
-        if name in ("ADD", "SUBTRACT"):
+        if shape == "bin":
             i = self.node(self.node(i + 1))
-            self.emit(ADD if name == "ADD" else SUB)
+            self.emit(op)
             self.depth -= 1
             return i
-        if name in BRANCHES or name in ("IFXGT", "IFYGT"):
-            threshold, j = (0, i + 1) if name in BRANCHES else self.param(i + 1, i)
-            cond = BRANCHES[name] if name in BRANCHES else THRESHOLDS[name]
-            return self.branches(j, self.emit(JNC, cond, threshold), 3)
-        if name in ("IF", "IF_NUMBER"):
-            test = self.tree[i + 1]
-            if test.name in CONDITIONS or test.name in ("X_GT", "Y_GT"):
+        if shape in ("branch", "branch_t"):
+            threshold, j = (0, i + 1) if shape == "branch" else self.param(i + 1, i)
+            return self.branches(j, self.emit(JNC, row.operand, threshold), 3)
+        if shape == "if":
+            test = nodes.NODES.get(self.tree[i + 1].name)
+            if test is not None and test.shape in ("cond", "xygt"):
                 # A leaf test becomes the jump itself; it is evaluated exactly when IF is.
                 self.node_pc[i + 1] = self.node_pc[i]
-                if test.name in CONDITIONS:
-                    row, j = self.emit(JNC, CONDITIONS[test.name]), i + 2
+                if test.shape == "cond":
+                    jump, j = self.emit(JNC, test.operand), i + 2
                 else:
                     threshold, j = self.param(i + 2, i + 1)
-                    row = self.emit(JNC, THRESHOLDS[test.name], threshold)
-                return self.branches(j, row, 3)
+                    jump = self.emit(JNC, test.operand, threshold)
+                return self.branches(j, jump, 3)
             j = self.node(i + 1)
-            row = self.emit(JF)
+            jump = self.emit(JF)
             self.depth -= 1
-            return self.branches(j, row, 1)
-        if name == "IFGTZ":
+            return self.branches(j, jump, 1)
+        if shape == "ifgtz":
             j = self.node(i + 1)
-            row = self.emit(JNGTZ)
+            jump = self.emit(op)
             self.depth -= 1
-            return self.branches(j, row, 1)
-        if name in ("DO_TWO", "DO_THREE"):
-            return self.do(i, 2 if name == "DO_TWO" else 3)
-        if name == "STORE_IN_REGISTER":
+            return self.branches(j, jump, 1)
+        if shape == "do":
+            return self.do(i, row.operand)
+        if shape == "store":
             register, j = self.param(i + 1, i)
             self.check_register(register)
             j = self.node(j)
-            self.emit(STORE, register)
+            self.emit(op, register)
             return j
-        if name == "RECALL_REGISTER":
-            register, j = self.param(i + 1, i)
-            self.check_register(register)
-            self.emit(RECALL, register)
+        if shape in ("recall", "walld", "xygt"):  # one parameter: a register, direction, threshold
+            value, j = self.param(i + 1, i)
+            if shape == "recall":
+                self.check_register(value)
+            self.emit(op, *((value,) if shape != "xygt" else (row.operand, value)))
             self.push()
             return j
-        if name == "DISTANCE_IN_DIRECTION":
-            relative, j = self.param(i + 1, i)
-            self.emit(WALLD, relative)
-            self.push()
-            return j
-        if name in ("PUSH_TARGET_POSITION", "TARGET_POSITION"):
+        if shape == "target":
             relative, j = self.param(i + 1, i)
             distance, j = self.param(j, i)
-            self.emit(
-                PUSH_TARGET if name == "PUSH_TARGET_POSITION" else CELL_TARGET, relative, distance
-            )
+            self.emit(op, relative, distance)
             self.push()
             return j
-        if name in ("X_GT", "Y_GT"):
-            threshold, j = self.param(i + 1, i)
-            self.emit(COND, THRESHOLDS[name], threshold)
-            self.push()
-            return j
-        if name in CELL_OPS or name in UNARY:
+        if shape == "unary":
             j = self.node(i + 1)
-            self.emit(*(CELL_OPS[name] if name in CELL_OPS else (UNARY[name],)))
+            self.emit(op, row.operand)
             return j
-        if name in ("AND", "OR"):
+        if shape == "andor":
             j = self.node(i + 1)
-            row = self.emit(ANDJ if name == "AND" else ORJ)
+            jump = self.emit(op)
             self.depth -= 1  # popped when it goes on to the second child
             j = self.node(j)
-            self.code[row][1] = len(self.code)
+            self.code[jump][1] = len(self.code)
             return j
-        raise ValueError(f"node {i} ({name}) has no lowering (not a soldier node)")
+        raise ValueError(f"node {i} ({node.name}) has no lowering (not a soldier node)")
 
     def do(self, i, k):
         mode, j = self.param(i + 1, i)

@@ -26,7 +26,7 @@ from functools import cache
 
 from deap import gp
 
-from soldier_deap.programs import closures as c
+from soldier_deap.programs import nodes as node_table
 from soldier_deap.rules import DEFAULT_RULES
 
 # -- the types ---------------------------------------------------------------
@@ -117,7 +117,9 @@ CONSTANT = "CONSTANT"
 """Name of the float-constant ephemeral in every set."""
 
 # -- the node tables -----------------------------------------------------------
-# name: (argument types, return type). The implementation is closures.<name>.
+# Each set's nodes, in the order it registers them (the order of DEAP's draws, which fixes
+# what a seed makes): name -> (argument types, return type). What a node does and how it
+# lowers is its row of the node table (:mod:`.nodes`).
 
 _N = Number
 PLAIN_NODES = {
@@ -241,15 +243,20 @@ ADF_NAMES = ("ADF1", "ADF2", "ADF3", "ADF4")
 
 def _build(name, nodes, main_type, rules):
     pset = gp.PrimitiveSetTyped(name, [], Program)
-    pset.addPrimitive(c.RETURN, [main_type, Number, Number, Number, Number], Program, "RETURN")
+    pset.addPrimitive(
+        node_table.NODES["RETURN"].build,
+        [main_type, Number, Number, Number, Number],
+        Program,
+        "RETURN",
+    )
     for node, (args, ret) in nodes.items():
-        function = getattr(c, node)
+        function = node_table.NODES[node].build
         if args:
             pset.addPrimitive(function, list(args), ret, node)
         else:
             pset.addTerminal(function, ret, node)
     for adf in ADF_NAMES:
-        pset.addTerminal(getattr(c, adf), Number, adf)
+        pset.addTerminal(node_table.NODES[adf].build, Number, adf)
     pset.addEphemeralConstant(CONSTANT, random_constant, Number)
     used = {t for args, ret in nodes.values() for t in args}
     for type_ in PARAMETER_TYPES:
