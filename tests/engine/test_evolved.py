@@ -91,7 +91,9 @@ def test_equal_hashes_are_confirmed_row_by_row(monkeypatch):
     np.testing.assert_array_equal(forced[1], honest[1])
 
 
-@pytest.mark.parametrize("name", ["champion_stack", "champion_typed", "champion_walker"])
+@pytest.mark.parametrize(
+    "name", ["champion_stack", "champion_three_maps", "champion_typed", "champion_walker"]
+)
 @pytest.mark.parametrize("map_name", ["paper", "bunker", "corridors"])
 def test_the_shipped_champions_agree_with_the_reference_engine(name, map_name):
     # programs of real runs (15 and 4 minutes), on every shipped map, test battles
