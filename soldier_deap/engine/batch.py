@@ -26,8 +26,8 @@ from soldier_deap.engine.lower import (
     JMP,
     JNC,
     JNGTZ,
+    LOWERING,
     MAX,
-    OPCODES,
     RAND,
     RECALL,
     RET,
@@ -36,7 +36,7 @@ from soldier_deap.engine.lower import (
     Lowered,
     lower,
 )  # fmt: skip
-from soldier_deap.programs import nodes, sets
+from soldier_deap.programs import sets
 
 (
     K_UNKNOWN, K_CONST, K_PARAM, K_LEAF, K_COND, K_ADF, K_BIN, K_BRANCH, K_BRANCH_T,
@@ -57,8 +57,8 @@ _KINDS = {
 def _name_table():
     """``{name: (kind, op, a)}`` of every node name the lowering knows (the node table's)."""
     table = {sets.CONSTANT: (K_CONST, CONST, 0)}
-    for row in nodes.NODES.values():
-        table[row.name] = (_KINDS[row.shape], OPCODES[row.op] if row.op else 0, row.operand)
+    for name, (shape, op, operand) in LOWERING.items():
+        table[name] = (_KINDS[shape], op, operand)
     return table
 
 

@@ -65,6 +65,13 @@ CONST_COLUMNS[CONST, 1] = True
 CALL_DEPTH = 8
 """Size of the interpreter's return stack (ADF calls nest at most 4 deep)."""
 
+LOWERING = {
+    row.name: (row.shape, OPCODES[row.op] if row.op else 0, row.operand)
+    for row in nodes.NODES.values()
+}
+"""Node name -> ``(shape, opcode number, operand)``: the node table with its opcodes numbered,
+as both lowerings read it."""
+
 
 @dataclass(frozen=True)
 class Lowered:
@@ -138,15 +145,13 @@ class _Lowerer:
             self.emit(CONST, len(self.consts) - 1)
             self.push()
             return i + 1
-        row = nodes.NODES.get(node.name)
-        shape = row.shape if row is not None else None
-        op = OPCODES[row.op] if row is not None and row.op else 0
+        shape, op, operand = LOWERING.get(node.name, (None, 0, 0))
         if shape in ("leaf", "cond"):  # a sensor, turn, stack node, action or typed condition
-            self.emit(op, row.operand)
+            self.emit(op, operand)
             self.push()  # an action never runs on, but keeps the parent's depth count uniform
             return i + 1
         if shape == "adf":
-            self.calls.append((self.emit(CALL), row.operand, self.body))
+            self.calls.append((self.emit(CALL), operand, self.body))
             self.push()
             return i + 1
         if shape == "bin":
@@ -156,17 +161,17 @@ class _Lowerer:
             return i
         if shape in ("branch", "branch_t"):
             threshold, j = (0, i + 1) if shape == "branch" else self.param(i + 1, i)
-            return self.branches(j, self.emit(JNC, row.operand, threshold), 3)
+            return self.branches(j, self.emit(JNC, operand, threshold), 3)
         if shape == "if":
-            test = nodes.NODES.get(self.tree[i + 1].name)
-            if test is not None and test.shape in ("cond", "xygt"):
+            test_shape, _, test_cond = LOWERING.get(self.tree[i + 1].name, (None, 0, 0))
+            if test_shape in ("cond", "xygt"):
                 # A leaf test becomes the jump itself; it is evaluated exactly when IF is.
                 self.node_pc[i + 1] = self.node_pc[i]
-                if test.shape == "cond":
-                    jump, j = self.emit(JNC, test.operand), i + 2
+                if test_shape == "cond":
+                    jump, j = self.emit(JNC, test_cond), i + 2
                 else:
                     threshold, j = self.param(i + 2, i + 1)
-                    jump = self.emit(JNC, test.operand, threshold)
+                    jump = self.emit(JNC, test_cond, threshold)
                 return self.branches(j, jump, 3)
             j = self.node(i + 1)
             jump = self.emit(JF)
@@ -178,18 +183,23 @@ class _Lowerer:
             self.depth -= 1
             return self.branches(j, jump, 1)
         if shape == "do":
-            return self.do(i, row.operand)
+            return self.do(i, operand)
         if shape == "store":
             register, j = self.param(i + 1, i)
             self.check_register(register)
             j = self.node(j)
             self.emit(op, register)
             return j
-        if shape in ("recall", "walld", "xygt"):  # one parameter: a register, direction, threshold
+        if shape in ("recall", "walld"):  # one parameter: a register, a direction
             value, j = self.param(i + 1, i)
             if shape == "recall":
                 self.check_register(value)
-            self.emit(op, *((value,) if shape != "xygt" else (row.operand, value)))
+            self.emit(op, value)
+            self.push()
+            return j
+        if shape == "xygt":  # a typed threshold condition
+            threshold, j = self.param(i + 1, i)
+            self.emit(op, operand, threshold)
             self.push()
             return j
         if shape == "target":
@@ -200,7 +210,7 @@ class _Lowerer:
             return j
         if shape == "unary":
             j = self.node(i + 1)
-            self.emit(op, row.operand)
+            self.emit(op, operand)
             return j
         if shape == "andor":
             j = self.node(i + 1)

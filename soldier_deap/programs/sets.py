@@ -26,7 +26,7 @@ from functools import cache
 
 from deap import gp
 
-from soldier_deap.programs import nodes as node_table
+from soldier_deap.programs import nodes
 from soldier_deap.rules import DEFAULT_RULES
 
 # -- the types ---------------------------------------------------------------
@@ -241,24 +241,24 @@ TYPED_NODES = {
 ADF_NAMES = ("ADF1", "ADF2", "ADF3", "ADF4")
 
 
-def _build(name, nodes, main_type, rules):
+def _build(name, signatures, main_type, rules):
     pset = gp.PrimitiveSetTyped(name, [], Program)
     pset.addPrimitive(
-        node_table.NODES["RETURN"].build,
+        nodes.NODES["RETURN"].build,
         [main_type, Number, Number, Number, Number],
         Program,
         "RETURN",
     )
-    for node, (args, ret) in nodes.items():
-        function = node_table.NODES[node].build
+    for node, (args, ret) in signatures.items():
+        function = nodes.NODES[node].build
         if args:
             pset.addPrimitive(function, list(args), ret, node)
         else:
             pset.addTerminal(function, ret, node)
     for adf in ADF_NAMES:
-        pset.addTerminal(node_table.NODES[adf].build, Number, adf)
+        pset.addTerminal(nodes.NODES[adf].build, Number, adf)
     pset.addEphemeralConstant(CONSTANT, random_constant, Number)
-    used = {t for args, ret in nodes.values() for t in args}
+    used = {t for args, ret in signatures.values() for t in args}
     for type_ in PARAMETER_TYPES:
         if type_ not in used:
             continue
@@ -273,7 +273,7 @@ def _build(name, nodes, main_type, rules):
     # them up by type, so DEAP's name-to-node mapping must not be trusted for them.
     pset.set_name = name
     pset.main_type = main_type
-    pset.nodes = {"RETURN": ((main_type,) + (Number,) * 4, Program), **nodes}
+    pset.nodes = {"RETURN": ((main_type,) + (Number,) * 4, Program), **signatures}
     pset.nodes.update({adf: ((), Number) for adf in ADF_NAMES})
     pset.rules = rules
     return pset
