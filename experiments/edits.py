@@ -2,9 +2,9 @@
 
     python experiments/edits.py champion_typed --battles 100000
 
-tests a typed-set behaviour and, on the same test battles, each edit of
-``soldier_deap.review.edits.WALK_UP_EDITS`` (every ``SHOOT`` replaced by a
-walk-up subtree, or by one part of it), prints a Markdown table and, with
+tests a typed-set or stack-set behaviour and, on the same test battles, each
+walk-up edit of its set (``soldier_deap.review.edits.EDITS_BY_SET``: every
+``SHOOT`` replaced by a walk-up subtree, or by one part of it), prints a Markdown table and, with
 ``--json FILE``, writes the rows. ``docs/quality.md`` quotes its table.
 """
 
@@ -15,22 +15,25 @@ from soldier_deap.arena import DEFAULT_MAP, get_arena
 from soldier_deap.argtypes import non_negative_int, positive_int
 from soldier_deap.atomic import write_json
 from soldier_deap.programs.files import load_behaviour
-from soldier_deap.review.edits import edit_table, format_edit_table
+from soldier_deap.review.edits import EDITS_BY_SET, edit_table, format_edit_table
 
 
 def main(argv=None):
     """Run the edit table of ``argv``'s behaviour; return the exit status."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("behaviour", help="a typed-set behaviour file or shipped example name")
+    parser.add_argument(
+        "behaviour", help="a typed-set or stack-set behaviour file, or a shipped example name"
+    )
     parser.add_argument("--battles", type=positive_int, default=100_000, help="test battles each")
     parser.add_argument("--seed", type=non_negative_int, default=0, help="test seed (default 0)")
     parser.add_argument("--map", default=DEFAULT_MAP, help=f"map (default {DEFAULT_MAP})")
     parser.add_argument("--json", default=None, metavar="FILE", help="also write the rows here")
     args = parser.parse_args(argv)
     behaviour = load_behaviour(args.behaviour)
-    if behaviour.set_name != "typed":
+    if behaviour.set_name not in EDITS_BY_SET:
+        known = " and ".join(sorted(EDITS_BY_SET))
         parser.error(
-            f"{args.behaviour}: the edits are typed-set subtrees, not {behaviour.set_name}"
+            f"{args.behaviour}: the edits are {known}-set subtrees, not {behaviour.set_name}"
         )
     rows = edit_table(behaviour, get_arena(args.map), args.battles, args.seed)
     print(f"{args.behaviour} on {args.map}, {args.battles} test battles each (seed {args.seed})")

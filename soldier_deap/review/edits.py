@@ -7,7 +7,10 @@ name wherever the height limit allows, and :func:`edit_table` tests the
 program and each edited version on the same battles. ``docs/quality.md`` uses
 it to show that the typed champion is one edit away from a soldier that walks
 up to an enemy that does not see it, and that every part of that edit alone
-makes it worse: a step the search would have to take all at once.
+makes it worse: a step the search would have to take all at once. The stack
+set's walk-up (:data:`STACK_WALK_UP_EDITS`) is the same behaviour built from
+47 nodes, since that set has no distance to the enemy and no turn
+towards it.
 """
 
 import dataclasses
@@ -38,6 +41,54 @@ WALK_UP_EDITS = {
 }
 """Label -> the typed-set subtree that replaces each ``SHOOT`` (the walk-up and its parts)."""
 
+# The stack set has no distance to the enemy and no turn towards it, so its walk-up is
+# made of parts the typed set has as single nodes.  |d| is max(d, -d): a DO node of
+# mode 0 runs its children in order and returns the largest value (RULES 7, table 2).
+_ABS_DX = (
+    "DO_TWO(0, SUBTRACT(RECALL_REGISTER(0), MY_X_POS), SUBTRACT(MY_X_POS, RECALL_REGISTER(0)))"
+)
+_ABS_DY = (
+    "DO_TWO(0, SUBTRACT(RECALL_REGISTER(1), MY_Y_POS), SUBTRACT(MY_Y_POS, RECALL_REGISTER(1)))"
+)
+STACK_ENEMY_DISTANCE = f"DO_TWO(0, {_ABS_DX}, {_ABS_DY})"
+"""Stack-set number: the Chebyshev distance to the enemy's last seen cell (``R0``, ``R1``)."""
+
+# An enemy in sight lies within 67.5 degrees of the facing, so three facings (45 degrees
+# apart) see it and the middle one points towards it.  Turning left until it is lost and
+# then right twice ends on that middle facing from any of the three (a turn returns 1.0
+# when the soldier sees the enemy after it).
+_TWO_RIGHT = "ADD(TURN_RIGHT, TURN_RIGHT)"
+STACK_FACE_ENEMY = (
+    f"IFGTZ(TURN_LEFT, IFGTZ(TURN_LEFT, IFGTZ(TURN_LEFT, 0.0, {_TWO_RIGHT}), {_TWO_RIGHT}),"
+    f" {_TWO_RIGHT})"
+)
+"""Stack-set number: turns an enemy in sight to the facing nearest its bearing."""
+
+_STEP_IN = f"DO_TWO(0, {STACK_FACE_ENEMY}, MOVE_FORWARD)"
+STACK_WALK_UP_EDITS = {
+    "walk up, shoot when seen or close": (
+        f"IF_WE_SEE_EACH_OTHER(SHOOT, IFGTZ(SUBTRACT({STACK_ENEMY_DISTANCE}, 1.5), {_STEP_IN},"
+        " SHOOT))"
+    ),
+    "walk up, shoot when seen or within 3 cells": (
+        f"IF_WE_SEE_EACH_OTHER(SHOOT, IFGTZ(SUBTRACT({STACK_ENEMY_DISTANCE}, 3.5), {_STEP_IN},"
+        " SHOOT))"
+    ),
+    "part: walk up, shoot when seen (never when close)": (
+        f"IF_WE_SEE_EACH_OTHER(SHOOT, {_STEP_IN})"
+    ),
+    "part: walk up, shoot when close (also when seen)": (
+        f"IFGTZ(SUBTRACT({STACK_ENEMY_DISTANCE}, 1.5), {_STEP_IN}, SHOOT)"
+    ),
+    "part: face the enemy, then shoot": f"DO_TWO(0, {STACK_FACE_ENEMY}, SHOOT)",
+}
+"""Label -> the stack-set subtree for each ``SHOOT``: the same walk-up and parts as
+:data:`WALK_UP_EDITS`, stepping forward after facing the enemy (``MOVE_TO_IWG`` needs
+a cell, and the stack set cannot push the enemy's)."""
+
+EDITS_BY_SET = {"typed": WALK_UP_EDITS, "stack": STACK_WALK_UP_EDITS}
+"""Primitive set name -> its walk-up edits (the plain set has no DO node to take a maximum)."""
+
 
 def replace_nodes(tree, name, subtree, pset, rules=DEFAULT_RULES):
     """Return ``(new tree, count)``: ``tree`` with each node ``name`` replaced by ``subtree``.
@@ -64,7 +115,7 @@ def replace_nodes(tree, name, subtree, pset, rules=DEFAULT_RULES):
     return replace_leaves(tree, name, new, rules)
 
 
-def edit_table(behaviour, arena, battles, seed=0, edits=WALK_UP_EDITS, name="SHOOT"):
+def edit_table(behaviour, arena, battles, seed=0, edits=None, name="SHOOT"):
     """Test a one-program ``behaviour`` and its edits on the same test battles.
 
     Args:
@@ -72,7 +123,8 @@ def edit_table(behaviour, arena, battles, seed=0, edits=WALK_UP_EDITS, name="SHO
         arena: The map's ``Arena``.
         battles: Test battles each (indices from ``rng.TEST_FIRST_BATTLE``).
         seed: The test seed.
-        edits: ``{label: subtree text}``, each put in place of every ``name`` node.
+        edits: ``{label: subtree text}``, each put in place of every ``name`` node
+            (default: the walk-up edits of the behaviour's set, :data:`EDITS_BY_SET`).
         name: The node the edits replace.
 
     Returns:
@@ -82,6 +134,15 @@ def edit_table(behaviour, arena, battles, seed=0, edits=WALK_UP_EDITS, name="SHO
     """
     if behaviour.context is not None:
         raise ValueError(f"{behaviour.source}: edit_table takes a single program, not genes")
+    if edits is None:
+        try:
+            edits = EDITS_BY_SET[behaviour.set_name]
+        except KeyError:
+            known = ", ".join(sorted(EDITS_BY_SET))
+            raise ValueError(
+                f"{behaviour.source}: no walk-up edits for the {behaviour.set_name} set"
+                f" (sets with edits: {known})"
+            ) from None
     pset = behaviour.pset()
     rows = [("unchanged", behaviour.tree, 0)]
     for label, subtree in edits.items():

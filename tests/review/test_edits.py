@@ -2,10 +2,19 @@ import pytest
 from deap import gp
 
 from soldier_deap.arena import get_arena
+from soldier_deap.programs import sets
 from soldier_deap.programs.files import load_behaviour
 from soldier_deap.programs.parse import parse_program
 from soldier_deap.review import testing
-from soldier_deap.review.edits import WALK_UP_EDITS, edit_table, format_edit_table, replace_nodes
+from soldier_deap.review.edits import (
+    EDITS_BY_SET,
+    STACK_WALK_UP_EDITS,
+    WALK_UP_EDITS,
+    edit_table,
+    format_edit_table,
+    replace_nodes,
+)
+from soldier_deap.review.engagements import engagements
 from soldier_deap.rules import Rules
 
 
@@ -73,3 +82,47 @@ def test_edit_table_takes_one_program_only(tmp_path):
     )
     with pytest.raises(ValueError, match="single program, not genes"):
         edit_table(load_behaviour(path), get_arena("paper"), 10)
+
+
+def _stack_program(hit):
+    """A stack-set searcher that turns left until it sees the enemy, then runs ``hit``."""
+    search = "ADF1"
+    for _ in range(8):
+        search = f"IFGTZ(TURN_LEFT, {hit}, {search})"
+    walk = (
+        "IFGTZ(SUBTRACT(DISTANCE_TO_IWG, 1.5), MOVE_TO_IWG,"
+        " DO_THREE(0, TURN_RIGHT, PUSH_TARGET_POSITION(1, 19), MOVE_TO_IWG))"
+    )
+    return f"RETURN(IF_I_CAN_SEE_IT({hit}, {search}), {walk}, 0.0, 0.0, 0.0)"
+
+
+def test_the_stack_walk_up_shoots_an_unaware_enemy_from_the_next_cell(tmp_path):
+    # Every stack edit parses as a stack-set number, and the whole walk-up does what
+    # the typed set's does: an unseen first shot is fired from the next cell.
+    pset = sets.get_pset("stack")
+    for subtree in STACK_WALK_UP_EDITS.values():
+        tree = parse_program(f"RETURN({subtree}, 0.0, 0.0, 0.0, 0.0)", pset)
+        assert tree.height <= Rules().max_height
+    arena = get_arena("paper")
+    summaries = {}
+    for label, hit in (
+        ("shoot on sight", "SHOOT"),
+        ("walk up", STACK_WALK_UP_EDITS["walk up, shoot when seen or close"]),
+    ):
+        path = tmp_path / f"{len(summaries)}.txt"
+        path.write_text("# set: stack\n" + _stack_program(hit) + "\n")
+        summaries[label] = engagements(load_behaviour(path), arena, seed=3, battles=200)
+    far = summaries["shoot on sight"]["good first"]["distances"]
+    near = summaries["walk up"]["good first"]["distances"]
+    assert len(far) > 20 and len(near) > 20
+    assert sum(far) / len(far) > 5.0
+    assert max(near) < 1.5  # the Chebyshev distance stops it one cell away, diagonals too
+
+
+def test_edit_table_picks_the_edits_of_the_behaviours_set():
+    arena = get_arena("paper")
+    rows = edit_table(load_behaviour("champion_stack"), arena, 50, seed=2)
+    assert [row["label"] for row in rows] == ["unchanged", *STACK_WALK_UP_EDITS]
+    assert EDITS_BY_SET["typed"] is WALK_UP_EDITS
+    with pytest.raises(ValueError, match="no walk-up edits for the plain set"):
+        edit_table(load_behaviour("wall_walker"), arena, 10)
