@@ -10,6 +10,13 @@ then tested on every other map of ``--maps`` (the training map's test is the
 run's own ``test.json``). Then ``docs/results.md`` and its figures are written
 from the run folders (``--report-only`` only does that).
 
+``--preset`` picks the search settings of every run (the paper's by default).
+Each preset has its own run folder (``runs/paper_tables``, ``runs/paper_tables-strong``)
+and page (``docs/results.md``, ``docs/results_strong.md``), and a folder made with one
+preset is refused with another, so two presets' runs never mix. ``--also FOLDER``
+puts the main table of another folder's runs on the page too: run the paper preset's
+report with ``--also runs/paper_tables-strong`` and ``docs/results.md`` shows both.
+
 It resumes: a run whose folder holds a complete test and the tests on every
 map is not run again, an unfinished one continues from its checkpoint (with
 what is left of its ``--minutes``). Stop it with Ctrl-C and run the same
@@ -23,6 +30,7 @@ refinement or specialization step, up to about a minute): under two hours.
 """
 
 import argparse
+import glob
 import os
 import platform
 import shlex
@@ -67,7 +75,12 @@ def parse_args(argv=None):
     parser.add_argument("--maps", nargs="+", default=None, help="test maps (default: shipped)")
     parser.add_argument("--test-battles", type=positive_int, default=DEFAULT_TEST_BATTLES)
     parser.add_argument("--test-seed", type=non_negative_int, default=TEST_SEED)
-    parser.add_argument("--out", default=os.path.join("runs", "paper_tables"))
+    parser.add_argument("--out", default=None,
+                        help="run folder (default runs/paper_tables, or -PRESET after it"
+                        " for another preset)")  # fmt: skip
+    parser.add_argument("--also", action="append", default=[], metavar="FOLDER",
+                        help="another run folder whose main table the page shows too"
+                        " (repeatable)")  # fmt: skip
     parser.add_argument("--docs", default=os.path.join(ROOT, "docs"), help="report folder")
     parser.add_argument("--report-only", action="store_true", help="write the report only")
     parser.add_argument("--workers", type=positive_int, default=1, help="processes per run")
@@ -79,7 +92,36 @@ def parse_args(argv=None):
     args.maps = args.maps or shipped_maps()
     if args.minutes is None and args.generations is None:
         args.minutes = DEFAULT_MINUTES
+    args.out = args.out or default_out(args.preset)
     return args
+
+
+def default_out(preset):
+    """The run folder of a preset: ``runs/paper_tables``, or ``runs/paper_tables-PRESET``."""
+    name = "paper_tables" if preset == "paper" else f"paper_tables-{preset}"
+    return os.path.join("runs", name)
+
+
+class PresetMismatch(Exception):
+    """A run folder holds runs of another preset than the command's."""
+
+
+def check_presets(args):
+    """Refuse a ``--out`` that holds runs made with another ``--preset``.
+
+    Raises:
+        PresetMismatch: Naming the first such run folder and both presets.
+    """
+    for name in args.techniques:
+        for folder in sorted(glob.glob(os.path.join(args.out, name, "run-*"))):
+            record = read_json(os.path.join(folder, "paper.json"))
+            made = None if record is None else techniques.record_preset(record)
+            if made is not None and made != args.preset:
+                raise PresetMismatch(
+                    f"{folder} was made with --preset {made}, not {args.preset}: give"
+                    f" another --out (the default for {args.preset} is"
+                    f" {default_out(args.preset)})"
+                )
 
 
 def technique_args(name, argv):
@@ -138,7 +180,8 @@ def ensure_run(name, number, args, command):
               "population": args.population, "battles": args.battles}  # fmt: skip
     record = read_json(paper_path) or {
         "technique": name, "run": number, "seed": seed, "map": args.map, "budget": budget,
-        "script": TECHNIQUES[name].script, "sessions": [], "generalization_seconds": 0.0,
+        "script": TECHNIQUES[name].script, "preset": args.preset, "sessions": [],
+        "generalization_seconds": 0.0,
     }  # fmt: skip
     evolved = False
     if not test_done(folder, args):
@@ -193,6 +236,11 @@ def generalize(folder, record, args):
 def reproduce(args, command=""):
     """Run what is missing, write the report; return ``dict(evolved, tested, report, status)``."""
     evolved, tested, status = [], [], 0
+    try:
+        check_presets(args)
+    except PresetMismatch as error:  # no run, and no page that would mix two presets
+        print(f"error: {error}", file=sys.stderr)
+        return {"evolved": evolved, "tested": tested, "report": None, "status": 2}
     if not args.report_only:
         try:
             for number in range(1, args.runs + 1):  # run 1 of every technique first
@@ -206,7 +254,8 @@ def reproduce(args, command=""):
         except CheckpointError as error:
             print(f"error: {error}", file=sys.stderr)
             status = 2
-    report = write_report(args.out, args.docs, args.techniques, args.maps, command)
+    report = write_report(args.out, args.docs, args.techniques, args.maps, command,
+                          preset=args.preset, also=args.also)  # fmt: skip
     print(f"{report}: {len(evolved)} runs evolved, {len(tested)} champions tested on other maps")
     return {"evolved": evolved, "tested": tested, "report": report, "status": status}
 

@@ -201,3 +201,66 @@ def test_a_resumed_run_keeps_its_whole_budget_of_minutes(monkeypatch):
     assert paper_tables.budget_argv(both, "c.json") == [
         "--minutes", "10", "--generations", "50", "--resume", "c.json",
     ]  # fmt: skip
+
+
+def test_each_preset_has_its_own_run_folder():
+    assert paper_tables.parse_args([]).out == os.path.join("runs", "paper_tables")
+    strong = paper_tables.parse_args(["--preset", "strong"])
+    assert strong.out == os.path.join("runs", "paper_tables-strong")
+    assert paper_tables.parse_args(["--preset", "strong", "--out", "x"]).out == "x"
+
+
+def test_a_run_records_its_preset_and_older_records_are_read_too(pipeline):
+    tmp_path, _ = pipeline
+    record = json.loads((tmp_path / "runs" / "stack" / "run-1" / "paper.json").read_text())
+    assert record["preset"] == "paper"
+    assert techniques.record_preset(record) == "paper"
+    older = {"sessions": [{"argv": ["--seed", "3", "--preset", "strong", "--quiet"]}]}
+    assert techniques.record_preset(older) == "strong"
+    assert techniques.record_preset({"sessions": [{"argv": ["--seed", "3"]}]}) == "paper"
+
+
+def test_a_folder_of_another_preset_is_refused_and_nothing_is_written(pipeline, tmp_path, capsys):
+    shutil.copytree(pipeline[0] / "runs", tmp_path / "runs")
+    before = {p: p.read_bytes() for p in (tmp_path / "runs").rglob("*") if p.is_file()}
+    for extra in ((), ("--report-only",)):
+        args = paper_tables.parse_args(tiny(tmp_path, "--preset", "strong", *extra))
+        done = paper_tables.reproduce(args)
+        assert done["status"] == 2 and done["report"] is None and done["evolved"] == []
+        error = capsys.readouterr().err
+        folder = os.path.join(str(tmp_path / "runs"), "plain-points", "run-1")
+        assert f"{folder} was made with --preset paper, not strong" in error
+        assert "runs/paper_tables-strong" in error
+    assert not (tmp_path / "docs").exists()
+    assert before == {p: p.read_bytes() for p in before}
+
+
+def test_another_presets_page_and_two_folders_side_by_side(pipeline, tmp_path):
+    paper_runs = pipeline[0] / "runs"
+    strong_runs = tmp_path / "strong"
+    shutil.copytree(paper_runs, strong_runs)
+    for path in strong_runs.rglob("paper.json"):  # the same runs, recorded as strong's
+        record = json.loads(path.read_text())
+        record["preset"] = "strong"
+        path.write_text(json.dumps(record))
+    argv = tiny(tmp_path, "--preset", "strong", "--report-only", "--also", str(paper_runs))
+    argv[argv.index("--out") + 1] = str(strong_runs)
+    done = paper_tables.reproduce(paper_tables.parse_args(argv))
+    assert done["status"] == 0 and done["report"] == str(tmp_path / "docs" / "results_strong.md")
+    text = (tmp_path / "docs" / "results_strong.md").read_text()
+    assert text.startswith("# Results: the paper's tables, reproduced, with the `strong` preset")
+    assert "Search settings (`--preset`) of these runs: `strong`" in text
+    for figure in ("results_strong_success.png", "results_strong_curves.png"):
+        assert f"]({figure})" in text and (tmp_path / "docs" / figure).stat().st_size > 1000
+    assert not (tmp_path / "docs" / "results.md").exists()
+    # the other folder's table: the paper pipeline's own main table, under its preset
+    own = (pipeline[0] / "docs" / "results.md").read_text()
+    _, paper_rows = section(own, "The paper and ours")
+    lines = text.split("\n")
+    start = lines.index(f"### `{paper_runs}` (preset `paper`)")
+    table = [line for line in lines[start + 1 :] if line.startswith("|")][: 2 + len(NAMES)]
+    rows = {
+        row[0].strip("`"): row
+        for row in ([c.strip() for c in t.strip("|").split("|")] for t in table[2:])
+    }
+    assert rows == paper_rows

@@ -14,26 +14,42 @@ from soldier_deap.reproduce import stats, techniques
 from soldier_deap.reproduce.techniques import RATES, REFERENCE, TECHNIQUES, percent, spread
 
 
-def write_report(out, docs, names, maps, command=""):
-    """Write ``results.md``, ``results_success.png`` and ``results_curves.png`` into ``docs``.
+def page_names(preset):
+    """Return the file names ``(page, success figure, curves figure)`` of a preset's report.
+
+    The paper preset's are ``results.md``, ``results_success.png`` and
+    ``results_curves.png``; another preset's carry its name (``results_strong.md``).
+    """
+    stem = "results" if preset == "paper" else f"results_{preset}"
+    return f"{stem}.md", f"{stem}_success.png", f"{stem}_curves.png"
+
+
+def write_report(out, docs, names, maps, command="", preset="paper", also=()):
+    """Write a preset's page and its two figures (:func:`page_names`) into ``docs``.
 
     Args:
-        out: The folder of the runs (``OUT/TECHNIQUE/run-R``).
+        out: The folder of the runs (``OUT/TECHNIQUE/run-R``), all of ``preset``.
         docs: The folder to write into (created if needed).
         names: The technique names to report, in order.
         maps: The maps of the generalization table.
         command: The command that made the report, quoted on the page.
+        preset: The ``--preset`` of the runs: it names the page.
+        also: Other run folders (of other presets, say) whose main tables the
+            page shows after its own, each with the presets its runs were made with.
 
     Returns:
         The path of the markdown file.
     """
     finished, unfinished = techniques.load_runs(out, names)
+    others = [(folder, *techniques.load_runs(folder, names)) for folder in also]
+    page, success, curves = page_names(preset)
     os.makedirs(docs, exist_ok=True)
-    path = os.path.join(docs, "results.md")
-    text = markdown(finished, unfinished, techniques.compare(finished), maps, out, command)
+    path = os.path.join(docs, page)
+    comparisons = techniques.compare(finished)
+    text = markdown(finished, unfinished, comparisons, maps, out, command, preset, others)
     write_text(path, text)
-    techniques.plot_success(finished, os.path.join(docs, "results_success.png"))
-    techniques.plot_curves(finished, os.path.join(docs, "results_curves.png"))
+    techniques.plot_success(finished, os.path.join(docs, success))
+    techniques.plot_curves(finished, os.path.join(docs, curves))
     return path
 
 
@@ -172,17 +188,40 @@ def _budget_text(budget):
     )
 
 
-def markdown(finished, unfinished, comparisons, maps, out, command=""):
-    """Return the text of ``results.md`` from loaded runs (:func:`techniques.load_runs`)."""
+def _presets(finished):
+    made = sorted({techniques.record_preset(r["paper"]) for rs in finished.values() for r in rs})
+    return ", ".join(f"`{p}`" for p in made) or "none finished"
+
+
+def _other_tables(others):
+    lines = []
+    for folder, finished, unfinished in others:
+        lines += [f"### `{folder}` (preset {_presets(finished)})", ""]
+        lines += [*_main_table(finished, unfinished), ""]
+    return lines
+
+
+def markdown(finished, unfinished, comparisons, maps, out, command="", preset="paper", others=()):
+    """Return the text of a preset's page from loaded runs (:func:`techniques.load_runs`).
+
+    ``others``: ``(folder, finished, unfinished)`` of other run folders, whose
+    main tables follow this page's own.
+    """
     battles = sorted({r["test"]["test"]["n"] for rs in finished.values() for r in rs})
     runs = sorted({len(rs) for rs in finished.values()})
     labels = [(name, TECHNIQUES[name]) for name in finished]
     no_comparison = f"No comparison: `{REFERENCE}` or the other techniques have no finished run."
+    _, success, curves = page_names(preset)
+    title = "" if preset == "paper" else f", with the `{preset}` preset"
     lines = [
-        "# Results: the paper's tables, reproduced",
+        f"# Results: the paper's tables, reproduced{title}",
         "",
         f"*Written by `experiments/paper_tables.py` on {techniques.now()} from the run folders in"
         f" `{out}`. Do not edit by hand: `--report-only` writes it again.*",
+        "",
+        f"Search settings (`--preset`) of these runs: {_presets(finished)}"
+        " (`soldier_deap/evolution/presets.py`; `paper`: the paper's, `strong`: what"
+        " `docs/quality.md` found best).",
         "",
         f"Each technique was evolved {' or '.join(map(str, runs)) or 'no'} times, each run with"
         " its own seed and the same budget; each run's champion (its `best.txt`) was tested"
@@ -202,6 +241,18 @@ def markdown(finished, unfinished, comparisons, maps, out, command=""):
         "",
         *(f"- `{n}`: {t.label}; {t.script}; paper: {t.source}." for n, t in labels),
         "",
+        *(
+            [
+                "## Other run folders, side by side",
+                "",
+                "The same table for the runs of other folders (`--also`), each made with the"
+                " preset named:",
+                "",
+                *_other_tables(others),
+            ]
+            if others
+            else []
+        ),
         "## Best run of each technique",
         "",
         *_best_table(finished),
@@ -230,9 +281,9 @@ def markdown(finished, unfinished, comparisons, maps, out, command=""):
     lines += [
         "## Figures",
         "",
-        "![Test success per run and technique](results_success.png)",
+        f"![Test success per run and technique]({success})",
         "",
-        "![The best individual's success per generation, every run](results_curves.png)",
+        f"![The best individual's success per generation, every run]({curves})",
         "",
         "## Budget and machine",
         "",

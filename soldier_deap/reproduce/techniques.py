@@ -84,6 +84,22 @@ def load_runs(out, names):
     return finished, unfinished
 
 
+def record_preset(record):
+    """Return the ``--preset`` a run was made with, from its ``paper.json`` record.
+
+    Records written before the preset was recorded carry it only in their
+    sessions' ``argv``; those without either were made with the paper's
+    settings, the only ones there were.
+    """
+    if record.get("preset"):
+        return record["preset"]
+    for session in record.get("sessions", []):
+        argv = session.get("argv", [])
+        if "--preset" in argv[:-1]:
+            return argv[argv.index("--preset") + 1]
+    return "paper"
+
+
 def success_rates(records):
     """Return the test success rates of ``records`` (one per run)."""
     return [r["test"]["test"]["success"]["rate"] for r in records]
