@@ -143,7 +143,8 @@ def budget_text(args):
         parts.append(f"at most {args.minutes:g} minutes")
     return (
         ", ".join(parts)
-        + f", {args.set_name} set, map `{args.map}` (where a configuration names no other)"
+        + f"; the {args.set_name} set and map `{args.map}` unless a configuration names"
+        " another (`--set typed`, `--map a,b,c` in its options)"
     )
 
 
