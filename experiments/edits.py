@@ -15,7 +15,7 @@ from soldier_deap.arena import DEFAULT_MAP, get_arena
 from soldier_deap.argtypes import non_negative_int, positive_int
 from soldier_deap.atomic import write_json
 from soldier_deap.programs.files import load_behaviour
-from soldier_deap.review.edits import EDITS_BY_SET, edit_table, format_edit_table
+from soldier_deap.review.edits import edit_table, format_edit_table
 
 
 def main(argv=None):
@@ -30,12 +30,10 @@ def main(argv=None):
     parser.add_argument("--json", default=None, metavar="FILE", help="also write the rows here")
     args = parser.parse_args(argv)
     behaviour = load_behaviour(args.behaviour)
-    if behaviour.set_name not in EDITS_BY_SET:
-        known = " and ".join(sorted(EDITS_BY_SET))
-        parser.error(
-            f"{args.behaviour}: the edits are {known}-set subtrees, not {behaviour.set_name}"
-        )
-    rows = edit_table(behaviour, get_arena(args.map), args.battles, args.seed)
+    try:  # the edits are those of the behaviour's set; edit_table names the sets that have some
+        rows = edit_table(behaviour, get_arena(args.map), args.battles, args.seed)
+    except ValueError as error:
+        parser.error(str(error))
     print(f"{args.behaviour} on {args.map}, {args.battles} test battles each (seed {args.seed})")
     print(format_edit_table(rows), end="")
     if args.json:
