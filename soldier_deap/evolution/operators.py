@@ -23,6 +23,7 @@ from deap import gp
 
 from soldier_deap.engine.jit import njit
 from soldier_deap.programs import sets
+from soldier_deap.programs.shape import height
 from soldier_deap.rules import DEFAULT_RULES
 from soldier_deap.scores import Tally
 
@@ -54,24 +55,6 @@ def clone(individual):
         attributes[name] = value
     new.__dict__.update(attributes)
     return new
-
-
-def height(tree):
-    """Return the height of a prefix list of nodes (``tree.height`` of DEAP, faster).
-
-    The root is at depth 0, as DEAP counts it; ``tree`` is a ``gp.PrimitiveTree``.
-    """
-    stack = [0]
-    pop, extend = stack.pop, stack.extend
-    best = 0
-    for node in tree:
-        depth = pop()
-        if depth > best:
-            best = depth
-        arity = node.arity
-        if arity:
-            extend([depth + 1] * arity)
-    return best
 
 
 def cxSubtree(tree1, tree2, pset):  # noqa: N802 - DEAP's naming
@@ -167,7 +150,11 @@ def _positions(rets, type_):
 
 
 def _depths(tree):
-    """``int64[len(tree)]``: the depth of each node (the root at 0)."""
+    """``int64[len(tree)]``: the depth of each node (the root at 0).
+
+    :func:`soldier_deap.programs.shape.depths` as an array, by a numba loop:
+    variation reads the depths of every parent.
+    """
     arities = np.fromiter([node.arity for node in tree], np.int64, len(tree))
     return _depth_kernel(arities)
 

@@ -23,6 +23,7 @@ import itertools
 from deap import gp
 
 from soldier_deap.programs.sets import ADF_NAMES, CONSTANT, Bool, ParameterChoice
+from soldier_deap.programs.shape import depths
 from soldier_deap.rules import DEFAULT_RULES
 
 GUARD_SIZES = (2, 1, 4)
@@ -148,16 +149,6 @@ def guarded(leaf, guard):
     return nodes
 
 
-def _depths(tree):
-    # the depth of each node of a prefix list, the root at 0
-    depths, pending = [], [0]
-    for node in tree:
-        depth = pending.pop()
-        depths.append(depth)
-        pending.extend([depth + 1] * node.arity)
-    return depths
-
-
 def _spliced(nodes, positions, new):
     # ``nodes`` with the one node at each of ``positions`` (ascending) replaced by ``new``
     out, previous = [], 0
@@ -181,7 +172,7 @@ def replace_leaves(tree, name, nodes, rules=DEFAULT_RULES):
     room = rules.max_height - gp.PrimitiveTree(nodes).height
     positions = [
         i
-        for i, (node, depth) in enumerate(zip(tree, _depths(tree), strict=True))
+        for i, (node, depth) in enumerate(zip(tree, depths(tree), strict=True))
         if node.arity == 0 and node.name == name and depth <= room
     ]
     return gp.PrimitiveTree(_spliced(list(tree), positions, nodes)), len(positions)
@@ -203,7 +194,7 @@ def leaf_edits(tree, pset, sizes=GUARD_SIZES, leaf_type=None, rules=DEFAULT_RULE
     then the order of :func:`guards`. Edits that change nothing (the height
     limit) or pass the size limit are left out.
     """
-    nodes, depths = list(tree), _depths(tree)
+    nodes, node_depths = list(tree), depths(tree)
     kinds = {}
     for node in nodes:
         if leaf_type is not None and node.ret is not leaf_type:
@@ -222,7 +213,7 @@ def leaf_edits(tree, pset, sizes=GUARD_SIZES, leaf_type=None, rules=DEFAULT_RULE
             ]
         at = [i for i, n in enumerate(nodes) if n.arity == 0 and n.name == name]
         for guard, height in table[leaf.ret]:
-            positions = [i for i in at if depths[i] + height <= rules.max_height]
+            positions = [i for i in at if node_depths[i] + height <= rules.max_height]
             new = guarded(leaf, guard)
             if positions and len(nodes) + (len(new) - 1) * len(positions) <= rules.max_nodes:
                 out.append((name, new, gp.PrimitiveTree(_spliced(nodes, positions, new))))
