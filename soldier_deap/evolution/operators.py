@@ -47,8 +47,11 @@ def clone(individual):
     attributes = {}
     for name, value in individual.__dict__.items():
         if name == "fitness":
-            fitness = value.__class__()
-            fitness.wvalues = value.wvalues
+            # DEAP's Fitness.__deepcopy__ builds a new one and copies ``wvalues``;
+            # its __init__ re-checks the class's weights (an ABC isinstance: a tenth
+            # of variation), so the copy skips it and takes the instance's attributes
+            fitness = value.__class__.__new__(value.__class__)
+            fitness.__dict__.update(value.__dict__)
             value = fitness
         elif not isinstance(value, _IMMUTABLE):
             value = copy.deepcopy(value)
@@ -76,8 +79,8 @@ def cxSubtree(tree1, tree2, pset):  # noqa: N802 - DEAP's naming
     common = sorted(set(rets1[1:]) & set(rets2[1:]), key=lambda t: t.__name__)
     if common:
         type_ = random.choice(common)
-        span1 = _span(depths1, random.choice(_positions(rets1, type_)))
-        span2 = _span(depths2, random.choice(_positions(rets2, type_)))
+        span1 = _span(depths1, _random_position(rets1, type_))
+        span2 = _span(depths2, _random_position(rets2, type_))
         tree1[span1], tree2[span2] = tree2[span2], tree1[span1]
         heights = (
             _swapped_height(depths1, span1, depths2, span2),
@@ -144,9 +147,19 @@ _KNOWN_HEIGHTS = {}
 """``id(tree) -> (len, height)`` of the trees the variation running in :func:`limit` made."""
 
 
-def _positions(rets, type_):
-    # the nodes of type ``type_`` but the root, in order (DEAP offers them in this order)
-    return [i for i in range(1, len(rets)) if rets[i] is type_]
+def _random_position(rets, type_):
+    """A random node of type ``type_`` but the root: DEAP's draw, without the list.
+
+    DEAP draws ``random.choice`` of the list of those nodes' indices, in order;
+    ``random.choice`` draws an index below the sequence's length and nothing
+    else, so a ``range`` of the count draws the same; ``list.count`` and
+    ``list.index`` then scan in C (types compare by identity).
+    """
+    count = rets.count(type_) - (rets[0] is type_)
+    at = 0
+    for _ in range(random.choice(range(count)) + 1):
+        at = rets.index(type_, at + 1)
+    return at
 
 
 def _depths(tree):

@@ -20,6 +20,7 @@ adds what issue 13's study tried, as DEAP-style selection functions
   individuals it chooses among behaved the same on every battle).
 """
 
+import operator
 import random
 
 import numpy as np
@@ -172,9 +173,10 @@ def _distinct_rows(individuals):
     # it was two thirds of a generation's time. The key is the identity of each
     # individual's cases (arrays an evaluation replaces, never changes); the
     # cache holds them, so their ids cannot be reused meanwhile.
-    arrays = [ind.cases for ind in individuals]
-    key = tuple(map(id, arrays))
-    if _LAST.get("key") != key:
+    arrays = list(map(_CASES, individuals))
+    last = _LAST.get("arrays")
+    # identity, not equality: the ``smallest`` pools depend on the individuals too
+    if last is None or len(last) != len(arrays) or any(map(operator.is_not, last, arrays)):
         cases = np.stack([np.asarray(a, dtype=np.int8) for a in arrays])
         groups = {}
         for i, row in enumerate(cases):
@@ -182,11 +184,12 @@ def _distinct_rows(individuals):
         members = [np.asarray(group) for group in groups.values()]
         rows = cases[[group[0] for group in members]]
         _LAST.clear()
-        _LAST.update(key=key, arrays=arrays, members=members, rows=rows)
+        _LAST.update(arrays=arrays, members=members, rows=rows)
     return _LAST["members"], _LAST["rows"]
 
 
 _LAST = {}
+_CASES = operator.attrgetter("cases")
 
 
 def _size(individual):

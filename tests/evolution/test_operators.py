@@ -151,14 +151,14 @@ def test_limit_draws_and_keeps_exactly_as_deaps_two_static_limits(set_name):
     assert kept > 0  # the limits did act
 
 
-def test_positions_by_type_never_offers_the_root():
+def test_random_position_never_offers_the_root():
     pset = sets.make_stack_set()
     tree = parse_program("RETURN(SHOOT, 0.0, 0.0, 0.0, ADD(1.0, 2.0))", pset)
-    rets = [node.ret for node in tree]  # what cxSubtree offers, type by type
-    positions = {t: operators._positions(rets, t) for t in set(rets)}
-    positions = {t: found for t, found in positions.items() if found}
-    assert sets.Program not in positions
-    assert sorted(i for v in positions.values() for i in v) == list(range(1, len(tree)))
+    rets = [node.ret for node in tree]  # what cxSubtree draws from, type by type
+    random.seed(2)
+    drawn = {t: {operators._random_position(rets, t) for _ in range(200)} for t in set(rets[1:])}
+    assert sets.Program not in drawn
+    assert sorted(i for v in drawn.values() for i in v) == list(range(1, len(tree)))
 
 
 @pytest.mark.parametrize("set_name", sorted(sets.PRIMITIVE_SETS))
@@ -293,3 +293,18 @@ def test_insert_puts_the_old_subtree_under_the_new_node():
             assert "SHOOT" in [node.name for node in main[1:]]
             seen.add(main[0].name)
     assert "IF" in seen  # SHOOT wrapped in a condition
+
+
+def test_random_position_makes_deaps_draw_of_a_node_of_the_type():
+    # DEAP's cxOnePoint: random.choice of the list of positions of the type (root left out)
+    kinds = [sets.Number, sets.Program, sets.Bool, float]
+    rng = random.Random(4)
+    for trial in range(300):
+        rets = [rng.choice(kinds) for _ in range(rng.randint(2, 40))]
+        for type_ in set(rets[1:]):
+            random.seed(trial)
+            expected = random.choice([i for i in range(1, len(rets)) if rets[i] is type_])
+            after = random.random()
+            random.seed(trial)
+            assert operators._random_position(rets, type_) == expected
+            assert random.random() == after, "a different number of draws"
