@@ -1,7 +1,8 @@
 """The battle kernel's speed against an older checkout's, side by side in one run.
 
-Issue 12 split the kernel into small inline helpers and made it read named tuples;
-this benchmark checks that the split cost nothing. For each checkout (``--now``,
+Issue 12 made the kernel read named tuples instead of positional ones (a split into
+small inline helpers was measured at 1.3-3.5x the time and reverted, commit 4d2d8c1);
+this benchmark checks that such changes cost nothing. For each checkout (``--now``,
 default this one, and ``--baseline DIR``, e.g. a ``git archive`` of an older
 commit) a fresh process imports ``soldier_deap`` from that checkout, plays a few
 battles to load or compile the kernel, then times ``engine.play.tally`` of the

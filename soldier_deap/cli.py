@@ -1,4 +1,4 @@
-"""The ``soldier-deap`` command: ``evolve``, ``test``, ``maps``, ``show`` and ``replay``.
+"""The ``soldier-deap`` command: ``evolve``, ``test``, ``maps``, ``show``, ``plot`` and ``replay``.
 
 ``soldier-deap test PROGRAM_FILE`` is the paper's test program: it plays many
 battles of one behaviour (on battle indices no evolution run trains on,
@@ -116,6 +116,12 @@ def _cmd_plot(args):
         raise BehaviourFileError(f"--out must name a .png file, got {args.out!r}")
     _check_outputs(("--out", args.out))
     source = args.source
+    if not os.path.exists(source) and source not in example_names():
+        # plot takes three kinds of source: a missing one names all three
+        raise FileNotFoundError(
+            f"no run folder, run log or behaviour file {source!r} (plot takes a run's"
+            " folder, its log.jsonl, or a contextual behaviour file)"
+        )
     if os.path.isdir(source):
         source = os.path.join(source, "log.jsonl")
     if source.endswith(".jsonl"):

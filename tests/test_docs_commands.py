@@ -110,7 +110,9 @@ def tiny(argv):
         _set(argv, "--test-battles", str(MAX_TEST_BATTLES))
     elif argv[:1] in (["test"], ["show"], ["replay"]):
         battles = int(argv[argv.index("--battles") + 1]) if "--battles" in argv else 400_000
-        if argv[0] != "replay":
+        # test's default is 400,000 battles: capped; show plays none unless asked, and a
+        # show command the page writes without --battles must run as written
+        if argv[0] == "test" or (argv[0] == "show" and "--battles" in argv):
             _set(argv, "--battles", str(min(battles, MAX_TEST_BATTLES)))
         if "--engagements" in argv:  # battles replayed by the reference engine
             _set(argv, "--engagements", "50")

@@ -1,6 +1,6 @@
 """Standard environment interfaces for the soldier battle (``docs/environments.md``).
 
-An optional extra: ``pip install 'soldier-deap[env]'`` installs Gymnasium and
+An optional extra: ``pip install -e '.[env]'`` (in the clone) installs Gymnasium and
 PettingZoo. Importing this package never fails; the names below are loaded on
 first use and, without the extra, raise an ``ImportError`` that says how to
 install it.

@@ -34,7 +34,7 @@ def require(name):
     except ImportError as error:
         raise ImportError(
             f"soldier_deap.envs needs {name}, which is not installed: "
-            "pip install 'soldier-deap[env]'"
+            "pip install -e '.[env]' in the soldier-deap clone (docs/environments.md)"
         ) from error
 
 

@@ -253,8 +253,10 @@ def finish(state, toolbox, arena, args, folder, out, interrupted=False):
         best = candidates[index]
         if not best.fitness.valid:  # the polished program: its validation fitness
             best.fitness.values = get_fitness(toolbox.config.fitness).values(tallies[index])
+        by = toolbox.spec.fitness  # the run's fitness, not success: the two can disagree
         result["validation"] = {
             "battles": args.validation_battles,
+            "by": f"{by} fitness",
             "chosen": index,
             "success": [t.wins / t.n for t in tallies],
         }
@@ -264,8 +266,8 @@ def finish(state, toolbox, arena, args, folder, out, interrupted=False):
             else "the last polish's program"
         )
         comments.append(
-            f"champion: {which}, best of {len(candidates)} on {args.validation_battles}"
-            " validation battles"
+            f"champion: {which}, best of {len(candidates)} by {by} fitness (not success)"
+            f" on {args.validation_battles} validation battles"
         )
     best_path = os.path.join(folder, "best.txt")
     behaviour, selector, text = [best], None, None

@@ -170,7 +170,7 @@ def test_bad_actions_and_finished_battles_are_refused():
 
 
 def test_missing_extra_names_the_install_command():
-    with pytest.raises(ImportError, match=r"pip install 'soldier-deap\[env\]'"):
+    with pytest.raises(ImportError, match=r"pip install -e '\.\[env\]' in the soldier-deap clone"):
         core.require("soldier_deap_no_such_module")
     script = (
         "import sys\n"
@@ -180,7 +180,7 @@ def test_missing_extra_names_the_install_command():
     )
     root = Path(__file__).resolve().parents[2]
     out = subprocess.run([sys.executable, "-c", script], cwd=root, capture_output=True, text=True)
-    assert "pip install 'soldier-deap[env]'" in out.stdout, out.stderr
+    assert "pip install -e '.[env]' in the soldier-deap clone" in out.stdout, out.stderr
 
 
 # == What an action does ===========================================================

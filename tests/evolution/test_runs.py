@@ -169,7 +169,11 @@ def test_scoop_and_plain_runs_give_the_same_hall_of_fame(tmp_path):
     assert a["hall_of_fame"] == b["hall_of_fame"]
     assert "gen    1" in plain.stdout
     assert (tmp_path / "a" / "best.txt").exists() and (tmp_path / "a" / "progress.png").exists()
-    assert json.loads((tmp_path / "a" / "test.json").read_text())["test"]["n"] == 2000
+    result = json.loads((tmp_path / "a" / "test.json").read_text())
+    assert result["test"]["n"] == 2000
+    # the champion is chosen by the run's fitness (strong preset: staged-wins), and says so
+    assert result["validation"]["by"] == "staged-wins fitness"
+    assert "by staged-wins fitness (not success)" in (tmp_path / "a" / "best.txt").read_text()
 
 
 @pytest.mark.parametrize("script", ["base_gp.py", "typed_gp.py"])

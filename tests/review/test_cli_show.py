@@ -76,3 +76,11 @@ def test_plot_draws_a_run_log_and_gene_usage(tmp_path, capsys):
     log.write_text("not json\n")
     assert main(["plot", str(log), "--out", str(tmp_path / "x.png")]) == 2
     assert "log.jsonl:1: not a log line" in capsys.readouterr().err
+
+
+def test_plot_of_a_missing_source_names_what_plot_takes(tmp_path, capsys):
+    missing = str(tmp_path / "runs" / "stack-9")
+    assert main(["plot", missing, "--out", str(tmp_path / "x.png")]) != 0
+    err = capsys.readouterr().err
+    assert f"no run folder, run log or behaviour file {missing!r}" in err
+    assert not (tmp_path / "x.png").exists()
