@@ -30,8 +30,8 @@ import numpy as np
 
 from soldier_deap import contexts, genes
 from soldier_deap.evolution import operators
-from soldier_deap.evolution.operators import within_limits
 from soldier_deap.programs import sets
+from soldier_deap.programs.sets import within_limits
 from soldier_deap.rules import DEFAULT_RULES
 
 

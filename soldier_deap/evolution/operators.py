@@ -23,8 +23,8 @@ from deap import gp
 
 from soldier_deap.engine.jit import njit
 from soldier_deap.programs import sets
+from soldier_deap.programs.sets import within_limits  # noqa: F401 - its home is sets
 from soldier_deap.programs.shape import height
-from soldier_deap.rules import DEFAULT_RULES
 from soldier_deap.scores import Tally
 
 _IMMUTABLE = (type(None), bool, int, float, str, bytes, Tally)
@@ -319,15 +319,6 @@ def mutParameter(tree, pset):  # noqa: N802
 
 def _is_value(node):
     return node.ret in sets.PARAMETER_TYPES or node.name == sets.CONSTANT
-
-
-def within_limits(tree, rules=DEFAULT_RULES):
-    """Whether ``tree`` keeps ``rules``' node and height limits (RULES 7): the one check.
-
-    :func:`limit` makes the same test on variation's children, with the height
-    it already knows.
-    """
-    return len(tree) <= rules.max_nodes and tree.height <= rules.max_height
 
 
 def limit(rules):

@@ -41,7 +41,7 @@ from soldier_deap import genes
 from soldier_deap.evolution import operators
 from soldier_deap.evolution.algorithms import vary
 from soldier_deap.evolution.cgp_operators import random_tree
-from soldier_deap.evolution.operators import within_limits
+from soldier_deap.programs.sets import within_limits
 from soldier_deap.rules import DEFAULT_RULES
 
 

@@ -176,5 +176,5 @@ def _gen_repaired(pset, min_, max_):
     rules = pset.rules
     while True:
         tree = sets.repair(gp.PrimitiveTree(gp.genHalfAndHalf(pset, min_, max_)), pset)
-        if operators.within_limits(tree, rules):
+        if sets.within_limits(tree, rules):
             return tree

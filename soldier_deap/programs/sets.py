@@ -27,6 +27,7 @@ from functools import cache
 from deap import gp
 
 from soldier_deap.programs import nodes
+from soldier_deap.programs.shape import height
 from soldier_deap.rules import DEFAULT_RULES
 
 # -- the types ---------------------------------------------------------------
@@ -370,13 +371,22 @@ def repair(tree, pset):
     return tree
 
 
+def within_limits(tree, rules=DEFAULT_RULES):
+    """Whether ``tree`` keeps ``rules``' node and height limits (RULES 7): the one test.
+
+    :func:`check_limits` raises by it; variation (``evolution.operators.limit``)
+    makes the same test on its children with the height it already knows.
+    """
+    return len(tree) <= rules.max_nodes and height(tree) <= rules.max_height
+
+
 def check_limits(tree, rules=DEFAULT_RULES):
     """Raise ``ValueError`` if ``tree`` has more nodes or height than ``rules`` allow."""
+    if within_limits(tree, rules):
+        return
     if len(tree) > rules.max_nodes:
         raise ValueError(f"program has {len(tree)} nodes, more than the limit {rules.max_nodes}")
-    height = tree.height
-    if height > rules.max_height:
-        raise ValueError(f"program has height {height}, more than the limit {rules.max_height}")
+    raise ValueError(f"program has height {height(tree)}, more than the limit {rules.max_height}")
 
 
 def gen_program(pset, min_=2, max_=6, rng=None, kind="half_and_half"):
