@@ -22,7 +22,8 @@ from soldier_deap.argtypes import (
 from soldier_deap.atomic import dumps, write_json, write_text
 from soldier_deap.evolution import folders, parallel
 from soldier_deap.evolution.algorithms import describe, eaSoldier, new_state, polished_individual
-from soldier_deap.evolution.cgp import CGPConfig, cgp_extra_step, make_cgp_toolbox, tied_toolbox
+from soldier_deap.evolution.cgp import CGPConfig, cgp_extra_step, make_cgp_toolbox
+from soldier_deap.evolution.cgp_warm import warm_phase
 from soldier_deap.evolution.checkpoint import (
     Pacer,
     check_same_run,
@@ -126,7 +127,7 @@ def run(args, out=sys.stdout):
     try:
         common = dict(elites=args.elites, chunks=chunks, on_generation=on_generation)
         if not isinstance(config, CGPConfig) or warm_phase(
-            state, toolbox, args, deadline, on_untie, **common
+            state, toolbox, args.generations, args.minutes, deadline, on_untie, **common
         ):
             eaSoldier(
                 state, toolbox, args.generations, deadline=deadline, extra_step=extra_step,
@@ -174,67 +175,6 @@ def _note_interrupts(signalled):
         return current
     except ValueError:  # not the main thread
         return None
-
-
-def warm_phase(state, toolbox, args, deadline, on_untie, **options):
-    """Evolve a contextual run's warm start while it lasts; return whether the genes are untied.
-
-    The generations run with :func:`.cgp.tied_toolbox` until the plan of
-    :func:`warm_start` is spent, then ``state.extra["untied_at"]`` is set and
-    ``on_untie(state)`` called. ``False``: the run's own budget ended first.
-    ``options`` go to :func:`.algorithms.eaSoldier`.
-    """
-    if not warm_start(state, toolbox.config, args, deadline):
-        return True
-    warm, limit, warm_deadline = state.extra["warm"], args.generations, deadline
-    if "seconds" in warm:
-        ends = time.monotonic() + warm["seconds"] - state.elapsed
-        warm_deadline = ends if deadline is None else min(deadline, ends)
-    else:
-        limit = min(limit, warm["generations"])
-    eaSoldier(state, tied_toolbox(toolbox), limit, deadline=warm_deadline, **options)
-    # eaSoldier returns early only when its own budget (or the run's) is spent
-    if state.generation >= args.generations or (
-        deadline is not None and time.monotonic() >= deadline
-    ):
-        return False
-    state.extra["untied_at"] = state.generation
-    on_untie(state)
-    return True
-
-
-def warm_start(state, config, args, deadline):
-    """Whether a contextual run is (still) in its warm start; plans it on first call.
-
-    The plan, kept in ``state.extra["warm"]``, is ``{"seconds": S}``
-    (``warm_share`` of the run's ``--minutes``, its whole budget in every
-    session) or ``{"generations": G}``
-    (``warm_share`` of ``--generations``, the run's total in every session).
-    ``state.extra["untied_at"]`` is the generation the genes untied at.
-    """
-    if "untied_at" in state.extra:
-        return False
-    warm = state.extra.get("warm")
-    if warm is None and (config.warm_share <= 0 or state.generation > 0):
-        state.extra["untied_at"] = state.generation  # no warm start (or a run from before it)
-        return False
-    if deadline is not None and warm is None:
-        state.extra["warm"] = {"seconds": config.warm_share * 60 * args.minutes}
-    elif warm is None or "generations" in warm:
-        # --generations is the run's total, the same in every session
-        state.extra["warm"] = {"generations": round(config.warm_share * args.generations)}
-    if warm_over(state):
-        state.extra["untied_at"] = state.generation
-        return False
-    return True
-
-
-def warm_over(state):
-    """Whether the warm start planned in ``state.extra["warm"]`` is spent."""
-    warm = state.extra["warm"]
-    if "seconds" in warm:
-        return state.elapsed >= warm["seconds"]
-    return state.generation >= warm["generations"]
 
 
 def finish(state, toolbox, arena, args, folder, out, interrupted=False):
