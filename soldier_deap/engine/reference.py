@@ -15,9 +15,9 @@ is part of the rules here (``docs/engine.md``):
 
 from deap import gp
 
-from soldier_deap import codes
+from soldier_deap import codes, scores
 from soldier_deap.programs.closures import ActionTaken
-from soldier_deap.records import BattleRecord
+from soldier_deap.records import BattleRecord, Outcomes
 from soldier_deap.rng import BattleStream
 from soldier_deap.rules import DEFAULT_RULES
 
@@ -398,3 +398,21 @@ def play_reference(
     return [
         Battle(programs, arena, rules, seed, int(i), selector).play(trajectory) for i in indices
     ]
+
+
+def outcomes_reference(
+    trees, pset, arena, rules=DEFAULT_RULES, seed=0, battles=1000, selector=None
+):
+    """:func:`play_reference`'s battles as one ``records.Outcomes`` (a row a battle).
+
+    The same arguments; what the fast engine's ``engine.play.play`` returns
+    for the same battles, so callers compare or tally either alike.
+    """
+    return Outcomes.from_records(play_reference(trees, pset, arena, rules, seed, battles, selector))
+
+
+def tally_reference(trees, pset, arena, rules=DEFAULT_RULES, seed=0, battles=1000, selector=None):
+    """:func:`play_reference`'s battles counted: a ``scores.Tally``, as ``engine.play.tally``."""
+    return scores.Tally.from_outcomes(
+        outcomes_reference(trees, pset, arena, rules, seed, battles, selector), rules
+    )

@@ -229,7 +229,7 @@ def _map_blocks(spec, first):
 
 def _outcomes_of(individuals, spec, generation, first_battle=None):
     """``(outcomes, rules)`` of each individual on the reference engine, over every map."""
-    from soldier_deap.engine.reference import play_reference
+    from soldier_deap.engine.reference import outcomes_reference
     from soldier_deap.records import Outcomes
 
     rules, pset, _ = _context(spec)
@@ -239,9 +239,7 @@ def _outcomes_of(individuals, spec, generation, first_battle=None):
         trees, selectors = _behaviours(individuals, spec, arena, rules)
         battles = range(start, start + count)
         parts.append([
-            Outcomes.from_records(
-                play_reference(t, pset, arena, rules, spec.seed, battles, selector)
-            )
+            outcomes_reference(t, pset, arena, rules, spec.seed, battles, selector)
             for t, selector in zip(trees, selectors or [None] * len(trees), strict=True)
         ])  # fmt: skip
     return [

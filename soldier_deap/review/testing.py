@@ -6,8 +6,7 @@
 
 import sys
 
-from soldier_deap import rng, scores
-from soldier_deap.records import Outcomes
+from soldier_deap import rng
 from soldier_deap.rules import DEFAULT_RULES
 
 
@@ -31,13 +30,12 @@ def test_behaviour(behaviour, arena, battles, seed, engine="fast", rules=DEFAULT
     pset = behaviour.pset(rules)
     trees, selector = behaviour.for_arena(arena, rules)
     if engine == "reference":
-        from soldier_deap.engine.reference import play_reference
+        from soldier_deap.engine.reference import tally_reference
 
         indices = range(first, first + battles)
         if bar:
             indices = _progress(indices, battles)
-        records = play_reference(trees, pset, arena, rules, seed, indices, selector)
-        return scores.Tally.from_outcomes(Outcomes.from_records(records), rules)
+        return tally_reference(trees, pset, arena, rules, seed, indices, selector)
     from soldier_deap.engine.play import tally
 
     progress = None
