@@ -41,12 +41,16 @@ SETUPS = {
 
 def _arguments(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--population", type=int, default=500)
-    parser.add_argument("--generations", type=int, default=400)
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--rounds", type=int, default=1, help="alternations of the setups")
+    parser.add_argument("--population", type=int, default=500, help="of the run (default 500)")
+    parser.add_argument("--generations", type=int, default=400, help="of the run (default 400)")
+    parser.add_argument("--seed", type=int, default=1, help="of the run (default 1)")
     parser.add_argument(
-        "--out", default=os.path.join(ROOT, "benchmarks", "results", "checkpoints.json")
+        "--rounds", type=int, default=1, help="alternations of the setups (default 1)"
+    )
+    parser.add_argument(
+        "--out",
+        default=os.path.join(ROOT, "benchmarks", "results", "checkpoints.json"),
+        help="the JSON file to write (default benchmarks/results/checkpoints.json)",
     )
     return parser.parse_args(argv)
 

@@ -53,27 +53,44 @@ PHASES = ("battles", "lowering", "variation", "rest")
 
 def _arguments(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--population", type=int, default=2000)
-    parser.add_argument("--battles", type=int, default=120)
+    parser.add_argument("--population", type=int, default=2000, help="of the run (default 2000)")
+    parser.add_argument("--battles", type=int, default=120, help="per evaluation (default 120)")
     parser.add_argument(
         "--selection",
         choices=("tournament", "lexicase"),
         default="tournament",
         help="tournament: the paper's staged fitness and tournaments of 2 (issue 11's setting);"
-        " lexicase: the strong preset's staged-wins fitness and lexicase selection",
+        " lexicase: the strong preset's staged-wins fitness and lexicase selection"
+        " (default tournament)",
     )
-    parser.add_argument("--warm", type=int, default=5, help="generations before timing")
-    parser.add_argument("--repeats", type=int, default=3, help="timed generations")
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--threads", type=int, default=0, help="numba threads (0: default)")
-    parser.add_argument("--child", action="store_true", help="one measurement, as JSON")
-    parser.add_argument("--code", default=ROOT, help="the checkout to import soldier_deap from")
-    parser.add_argument("--rounds", type=int, default=2, help="alternations of the setups")
-    parser.add_argument("--baseline", default=None, help="also measure this older checkout")
-    parser.add_argument("--now", default=ROOT, help="the checkout measured as 'now'")
-    parser.add_argument("--scoop-workers", type=int, default=2)
+    parser.add_argument("--warm", type=int, default=5, help="generations before timing (default 5)")
+    parser.add_argument("--repeats", type=int, default=3, help="timed generations (default 3)")
+    parser.add_argument("--seed", type=int, default=1, help="of the run (default 1)")
     parser.add_argument(
-        "--out", default=os.path.join(ROOT, "benchmarks", "results", "generation.json")
+        "--threads", type=int, default=0, help="numba threads (default 0: numba's default)"
+    )
+    parser.add_argument("--child", action="store_true", help="one measurement, as JSON")
+    parser.add_argument(
+        "--code",
+        default=ROOT,
+        help="with --child: the checkout to import soldier_deap from (default: this one)",
+    )
+    parser.add_argument(
+        "--rounds", type=int, default=2, help="alternations of the setups (default 2)"
+    )
+    parser.add_argument(
+        "--baseline", default=None, help="also measure this older checkout (default: none)"
+    )
+    parser.add_argument(
+        "--now", default=ROOT, help="the checkout measured as 'now' (default: this one)"
+    )
+    parser.add_argument(
+        "--scoop-workers", type=int, default=2, help="workers of the SCOOP setups (default 2)"
+    )
+    parser.add_argument(
+        "--out",
+        default=os.path.join(ROOT, "benchmarks", "results", "generation.json"),
+        help="the JSON file to write (default benchmarks/results/generation.json)",
     )
     return parser.parse_args(argv)
 

@@ -28,11 +28,21 @@ BEHAVIOURS = ("champion_stack", "scout", "typed_scout")
 def _arguments(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", required=True, help="the older checkout")
-    parser.add_argument("--now", default=ROOT, help="the checkout measured as 'now'")
-    parser.add_argument("--battles", type=int, default=200_000, help="per behaviour")
-    parser.add_argument("--rounds", type=int, default=3)
-    parser.add_argument("--child", default=None, help=argparse.SUPPRESS)
-    parser.add_argument("--out", default=os.path.join(ROOT, "benchmarks", "results", "kernel.json"))
+    parser.add_argument(
+        "--now", default=ROOT, help="the checkout measured as 'now' (default: this one)"
+    )
+    parser.add_argument(
+        "--battles", type=int, default=200_000, help="per behaviour (default 200000)"
+    )
+    parser.add_argument(
+        "--rounds", type=int, default=3, help="alternations of the checkouts (default 3)"
+    )
+    parser.add_argument("--child", default=None, help=argparse.SUPPRESS)  # internal
+    parser.add_argument(
+        "--out",
+        default=os.path.join(ROOT, "benchmarks", "results", "kernel.json"),
+        help="the JSON file to write (default benchmarks/results/kernel.json)",
+    )
     return parser.parse_args(argv)
 
 

@@ -38,10 +38,18 @@ def measure(prefix, extra, args):
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--population", type=int, default=2000)
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument(
+        "--population", type=int, default=2000, help="of the generation (default 2000)"
+    )
+    parser.add_argument(
+        "--repeats", type=int, default=3, help="timed generations per setup (default 3)"
+    )
     default_out = os.path.join(ROOT, "benchmarks", "results", "scaling.json")
-    parser.add_argument("--out", default=default_out)
+    parser.add_argument(
+        "--out",
+        default=default_out,
+        help="the JSON file to write (default benchmarks/results/scaling.json)",
+    )
     args = parser.parse_args()
     setups = {
         "no_scoop_1_thread": ([], ["--threads", "1"]),

@@ -223,9 +223,11 @@ def write_json(path, data):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="a smaller run, under a minute")
-    parser.add_argument("--map", default="paper")
+    parser.add_argument("--map", default="paper", help="map of every battle (default paper)")
     parser.add_argument(
-        "--out", default=os.path.join(ROOT, "benchmarks", "results", "throughput.json")
+        "--out",
+        default=os.path.join(ROOT, "benchmarks", "results", "throughput.json"),
+        help="the JSON file to write (default benchmarks/results/throughput.json)",
     )
     args = parser.parse_args(argv)
     q = args.quick

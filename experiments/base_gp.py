@@ -18,6 +18,13 @@ from soldier_deap.evolution.run import run
 def main(argv=None):
     parser = OneLineParser(description=__doc__)
     add_folder_arguments(add_run_arguments(parser, set_name="plain", fitness="points"))
+    for action in parser._actions:  # what the phases do with these two options
+        if action.dest == "fitness":
+            action.help = "not used: by default and whatever is given, the first phase"
+            action.help += " uses points, the second staged"
+        elif action.dest == "out":
+            action.help = "output folder of the two phases, OUT/points and OUT/staged (default"
+            action.help += " runs/base_gp-SEED)"
     return report_errors(lambda: _phases(parser.parse_args(argv)), parser.prog)
 
 

@@ -27,10 +27,14 @@ from soldier_deap.rules import DEFAULT_RULES
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--population", type=int, default=300)
-    parser.add_argument("--generations", type=int, default=10)
-    parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--map", default="paper")
+    parser.add_argument("--population", type=int, default=300, help="individuals (default 300)")
+    parser.add_argument("--generations", type=int, default=10, help="generations (default 10)")
+    parser.add_argument(
+        "--seed", type=int, default=1, help="fixes the run and its test battles (default 1)"
+    )
+    parser.add_argument(
+        "--map", default="paper", help="shipped map name or map file (default paper)"
+    )
     args = parser.parse_args(argv)
     random.seed(args.seed)
 

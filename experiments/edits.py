@@ -24,10 +24,14 @@ def main(argv=None):
     parser.add_argument(
         "behaviour", help="a typed-set or stack-set behaviour file, or a shipped example name"
     )
-    parser.add_argument("--battles", type=positive_int, default=100_000, help="test battles each")
+    parser.add_argument(
+        "--battles", type=positive_int, default=100_000, help="test battles each (default 100000)"
+    )
     parser.add_argument("--seed", type=non_negative_int, default=0, help="test seed (default 0)")
     parser.add_argument("--map", default=DEFAULT_MAP, help=f"map (default {DEFAULT_MAP})")
-    parser.add_argument("--json", default=None, metavar="FILE", help="also write the rows here")
+    parser.add_argument(
+        "--json", default=None, metavar="FILE", help="also write the rows here (default: none)"
+    )
     args = parser.parse_args(argv)
     behaviour = load_behaviour(args.behaviour)
     try:  # the edits are those of the behaviour's set; edit_table names the sets that have some

@@ -60,30 +60,56 @@ TEST_SEED = 0  # the seed of `soldier-deap test` and of every run's own final te
 
 def parse_args(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--runs", type=positive_int, default=3, help="runs per technique")
+    parser.add_argument(
+        "--runs", type=positive_int, default=3, help="runs per technique (default 3, at most 99)"
+    )
     parser.add_argument("--techniques", nargs="+", choices=list(TECHNIQUES), default=None,
-                        metavar="NAME", help=f"a subset of: {' '.join(TECHNIQUES)}")  # fmt: skip
+                        metavar="NAME",
+                        help=f"a subset of: {' '.join(TECHNIQUES)} (default: all)")  # fmt: skip
     default_minutes = f"per run (default {DEFAULT_MINUTES} unless --generations)"
     parser.add_argument("--minutes", type=positive_minutes, default=None, help=default_minutes)
-    parser.add_argument("--generations", type=positive_int, default=None, help="per run")
-    parser.add_argument("--population", type=positive_int, default=1000)
-    parser.add_argument("--battles", type=positive_int, default=120, help="per evaluation")
+    parser.add_argument("--generations", type=positive_int, default=None,
+                        help="per run (default 1000, the scripts' own)")  # fmt: skip
+    parser.add_argument("--population", type=positive_int, default=1000,
+                        help="per run (default 1000, whatever the --preset)")  # fmt: skip
+    parser.add_argument("--battles", type=positive_int, default=120,
+                        help="per evaluation (default 120, whatever the --preset)")  # fmt: skip
     parser.add_argument("--preset", default="paper", choices=sorted(PRESETS),
                         help="search settings of every run (the paper's by default)")  # fmt: skip
-    parser.add_argument("--seed", type=non_negative_int, default=0, help="base of the seeds")
-    parser.add_argument("--map", default=DEFAULT_MAP, help="the training map")
+    parser.add_argument(
+        "--seed", type=non_negative_int, default=0, help="base of the seeds (default 0)"
+    )
+    parser.add_argument(
+        "--map", default=DEFAULT_MAP, help=f"the training map (default {DEFAULT_MAP})"
+    )
     parser.add_argument("--maps", nargs="+", default=None, help="test maps (default: shipped)")
-    parser.add_argument("--test-battles", type=positive_int, default=DEFAULT_TEST_BATTLES)
-    parser.add_argument("--test-seed", type=non_negative_int, default=TEST_SEED)
+    parser.add_argument(
+        "--test-battles",
+        type=positive_int,
+        default=DEFAULT_TEST_BATTLES,
+        help="battles of a champion's test on each map (default %(default)s)",
+    )
+    parser.add_argument(
+        "--test-seed",
+        type=non_negative_int,
+        default=TEST_SEED,
+        help="seed of those tests (default %(default)s)",
+    )
     parser.add_argument("--out", default=None,
                         help="run folder (default runs/paper_tables, or -PRESET after it"
                         " for another preset)")  # fmt: skip
     parser.add_argument("--also", action="append", default=[], metavar="FOLDER",
                         help="another run folder whose main table the page shows too"
-                        " (repeatable)")  # fmt: skip
-    parser.add_argument("--docs", default=os.path.join(ROOT, "docs"), help="report folder")
+                        " (repeatable; default: none)")  # fmt: skip
+    parser.add_argument(
+        "--docs",
+        default=os.path.join(ROOT, "docs"),
+        help="report folder (default: the repository's docs)",
+    )
     parser.add_argument("--report-only", action="store_true", help="write the report only")
-    parser.add_argument("--workers", type=positive_int, default=1, help="processes per run")
+    parser.add_argument(
+        "--workers", type=positive_int, default=1, help="processes per run (default 1)"
+    )
     parser.add_argument("--quiet", action="store_true", help="no line per generation")
     args = parser.parse_args(argv)
     if args.runs > 99:

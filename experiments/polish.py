@@ -46,8 +46,12 @@ def main(argv=None):
         default=100_000,
         help="test battles of the program and the winner (default 100000)",
     )
-    parser.add_argument("--out", default=None, metavar="FILE", help="save the winner here")
-    parser.add_argument("--json", default=None, metavar="FILE", help="write the figures here")
+    parser.add_argument(
+        "--out", default=None, metavar="FILE", help="save the winner here (default: not saved)"
+    )
+    parser.add_argument(
+        "--json", default=None, metavar="FILE", help="write the figures here (default: none)"
+    )
     args = parser.parse_args(argv)
     behaviour = load_behaviour(args.behaviour)
     if behaviour.context is not None:

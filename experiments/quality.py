@@ -34,32 +34,48 @@ from soldier_deap.reproduce.maps import FILE, test_on_maps
 
 def parse_args(argv=None):
     """Parse the study's command line."""
-    parser = argparse.ArgumentParser(
-        description=__doc__.split("\n\n")[0],
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
-    )
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--configs", nargs="+", choices=list(study.CONFIGS), metavar="NAME",
-                        default=None, help=f"a subset of: {' '.join(study.CONFIGS)}")  # fmt: skip
+                        default=None,
+                        help=f"a subset of: {' '.join(study.CONFIGS)} (default: all)")  # fmt: skip
     parser.add_argument("--seeds", nargs="+", type=non_negative_int, default=[101, 102, 103],
-                        help="one run per seed and configuration")  # fmt: skip
+                        help="a run per seed and configuration (default 101 102 103)")  # fmt: skip
     parser.add_argument("--population", type=positive_int, default=None,
                         help="per run (default: the configuration's preset)")  # fmt: skip
-    parser.add_argument("--generations", type=positive_int, default=100, help="per run")
-    parser.add_argument("--minutes", type=positive_minutes, default=None, help="per run")
+    parser.add_argument("--generations", type=positive_int, default=100,
+                        help="per run (default 100)")  # fmt: skip
+    parser.add_argument("--minutes", type=positive_minutes, default=None,
+                        help="per run (default: no time limit)")  # fmt: skip
     parser.add_argument("--battles", type=positive_int, default=None,
                         help="per evaluation (default: the configuration's preset)")  # fmt: skip
-    parser.add_argument("--set", dest="set_name", default="stack", help="primitive set")
-    parser.add_argument("--map", default="paper", help="the training map")
-    parser.add_argument("--test-battles", type=positive_int, default=400_000)
+    parser.add_argument(
+        "--set",
+        dest="set_name",
+        default="stack",
+        help="primitive set (default stack, unless a configuration names one)",
+    )
+    parser.add_argument(
+        "--map",
+        default="paper",
+        help="the training map (default paper, unless a configuration names one)",
+    )
+    parser.add_argument("--test-battles", type=positive_int, default=400_000,
+                        help="battles of each champion's test (default 400000)")  # fmt: skip
     parser.add_argument(
         "--engagement-battles", type=positive_int, default=study.ENGAGEMENT_BATTLES,
-        help="test battles replayed (reference engine) to see how a champion's fights begin",
+        help="test battles replayed (reference engine) to see how a champion's fights begin"
+        " (default %(default)s)",
     )  # fmt: skip
-    parser.add_argument("--reference", default="paper", help="configuration compared with")
-    parser.add_argument("--out", default=os.path.join("runs", "quality"))
+    parser.add_argument(
+        "--reference", default="paper", help="configuration compared with (default paper)"
+    )
+    parser.add_argument("--out", default=os.path.join("runs", "quality"),
+                        help="the study's run folder (default %(default)s)")  # fmt: skip
     parser.add_argument("--report", default=None, help="the report (default OUT/report.md)")
     parser.add_argument("--report-only", action="store_true", help="write the report only")
-    parser.add_argument("--workers", type=positive_int, default=1, help="processes per run")
+    parser.add_argument(
+        "--workers", type=positive_int, default=1, help="processes per run (default 1)"
+    )
     parser.add_argument("--quiet", action="store_true", help="no line per generation")
     args = parser.parse_args(argv)
     args.configs = args.configs or list(study.CONFIGS)

@@ -294,24 +294,40 @@ def build_parser():
     from soldier_deap import __version__
 
     parser.add_argument("--version", action="version", version=f"soldier-deap {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(
+        dest="command", required=True, help="the command (soldier-deap COMMAND --help: its options)"
+    )
 
     test = sub.add_parser("test", help="play many battles of a behaviour, print the four rates")
     test.add_argument(
         "program", help=f"behaviour file, or a shipped example: {', '.join(example_names())}"
     )
-    test.add_argument("--map", default=DEFAULT_MAP, help="shipped map name or map file")
     test.add_argument(
-        "--battles", type=bounded_int(1, MAX_TEST_BATTLES), default=DEFAULT_TEST_BATTLES
+        "--map", default=DEFAULT_MAP, help="shipped map name or map file (default %(default)s)"
     )
-    test.add_argument("--seed", type=seed_type, default=0)
-    test.add_argument("--engine", choices=("fast", "reference"), default="fast")
+    test.add_argument(
+        "--battles",
+        type=bounded_int(1, MAX_TEST_BATTLES),
+        default=DEFAULT_TEST_BATTLES,
+        help="test battles to play (default %(default)s)",
+    )
+    test.add_argument(
+        "--seed", type=seed_type, default=0, help="the battles' seed, below 2**64 (default 0)"
+    )
+    test.add_argument(
+        "--engine",
+        choices=("fast", "reference"),
+        default="fast",
+        help="fast (numba) or reference (plain Python): the same battles (default fast)",
+    )
     test.add_argument("--json", action="store_true", help="print one JSON object")
     test.add_argument("--quiet", action="store_true", help="no progress bar")
     test.set_defaults(run=_cmd_test)
 
     maps = sub.add_parser("maps", help="list the shipped maps, or show one")
-    maps.add_argument("name", nargs="?", help="a shipped map name or a map file")
+    maps.add_argument(
+        "name", nargs="?", help="a shipped map name or a map file (default: list the shipped maps)"
+    )
     maps.set_defaults(run=_cmd_maps)
 
     evolve = sub.add_parser(
@@ -327,32 +343,61 @@ def build_parser():
     evolve.set_defaults(run=_cmd_evolve)
 
     show = sub.add_parser("show", help="print a behaviour, its listing, introns, tree picture")
-    show.add_argument("program")
+    show.add_argument("program", help="behaviour file, or a shipped example")
     show.add_argument("--listing", action="store_true", help="an indented, readable listing")
     show.add_argument(
-        "--battles", type=bounded_int(0, MAX_SHOW_BATTLES), default=0, help="hit counts over N"
+        "--battles",
+        type=bounded_int(0, MAX_SHOW_BATTLES),
+        default=0,
+        help="hit counts over this many test battles (default 0: none; --introns, --tree and"
+        " --simplify need them)",
     )
-    show.add_argument("--map", default=DEFAULT_MAP)
-    show.add_argument("--seed", type=seed_type, default=0)
+    show.add_argument(
+        "--map",
+        default=DEFAULT_MAP,
+        help="map of the battles of --battles and --engagements (default %(default)s)",
+    )
+    show.add_argument(
+        "--seed",
+        type=seed_type,
+        default=0,
+        help="seed of the battles of --battles and --engagements (default 0)",
+    )
     show.add_argument("--introns", action="store_true", help="nodes never evaluated")
-    show.add_argument("--tree", metavar="PNG", help="draw the tree, shaded by hit counts")
-    show.add_argument("--simplify", metavar="FILE", help="write it without its introns")
+    show.add_argument(
+        "--tree",
+        metavar="PNG",
+        help="draw the tree, shaded by hit counts, into this PNG file (default: no picture)",
+    )
+    show.add_argument(
+        "--simplify",
+        metavar="FILE",
+        help="write it without its introns into FILE (default: nothing written)",
+    )
     show.add_argument(
         "--engagements",
         type=bounded_int(0, MAX_SHOW_BATTLES),
         default=0,
         metavar="N",
-        help="how N test battles began: who fired first, from how far, and how they ended",
+        help="how N test battles began: who fired first, from how far, and how they ended"
+        " (default 0: none)",
     )
     show.set_defaults(run=_cmd_show)
 
     plot = sub.add_parser("plot", help="plot a run from its log, or where a behaviour's genes run")
     plot.add_argument("source", help="a run's log.jsonl or folder, or a contextual behaviour")
-    plot.add_argument("--out", required=True, metavar="PNG")
-    plot.add_argument("--map", default=DEFAULT_MAP)
-    plot.add_argument("--seed", type=seed_type, default=0)
+    plot.add_argument("--out", required=True, metavar="PNG", help="the PNG file to write")
     plot.add_argument(
-        "--battles", type=bounded_int(1, MAX_SHOW_BATTLES), default=500, help="for gene usage"
+        "--map", default=DEFAULT_MAP, help="map of gene usage's battles (default %(default)s)"
+    )
+    plot.add_argument(
+        "--seed", type=seed_type, default=0, help="seed of gene usage's battles (default 0)"
+    )
+    plot.add_argument(
+        "--battles",
+        type=bounded_int(1, MAX_SHOW_BATTLES),
+        default=500,
+        help="test battles of gene usage (default %(default)s)",
     )
     plot.set_defaults(run=_cmd_plot)
 
@@ -360,8 +405,12 @@ def build_parser():
         "replay", help="replay one battle exactly: a GIF, a PNG strip, ASCII frames, a log"
     )
     replay.add_argument("behaviour", help="behaviour file, or a shipped example")
-    replay.add_argument("--map", default=DEFAULT_MAP, help="shipped map name or map file")
-    replay.add_argument("--seed", type=seed_type, default=0)
+    replay.add_argument(
+        "--map", default=DEFAULT_MAP, help="shipped map name or map file (default %(default)s)"
+    )
+    replay.add_argument(
+        "--seed", type=seed_type, default=0, help="the battles' seed, below 2**64 (default 0)"
+    )
     which = replay.add_mutually_exclusive_group()
     which.add_argument(
         "--battle", type=seed_type, help="battle index, below 2**64 (default: the first test one)"
@@ -369,13 +418,20 @@ def build_parser():
     which.add_argument(
         "--pick",
         help="the first test battle that is a loss, perfect win, win or draw: "
-        "first-loss, first-perfect, first-win, first-draw",
+        "first-loss, first-perfect, first-win, first-draw (default: none; see --battle)",
     )
-    replay.add_argument("--out", help="FILE.gif (every step) or FILE.png (a strip of --steps)")
+    replay.add_argument(
+        "--out",
+        help="write FILE.gif (every step) or FILE.png (a strip of --steps) (default: none)",
+    )
     replay.add_argument("--steps", help="the PNG strip's steps, e.g. 0,5,10 (default: 8 spread)")
     replay.add_argument("--ascii", action="store_true", help="print the steps as ASCII frames")
-    replay.add_argument("--delay", type=delay, help="seconds between ASCII frames (0.25)")
-    replay.add_argument("--log", help="write the battle log, JSON Lines, to this file")
+    replay.add_argument(
+        "--delay", type=delay, help="seconds between ASCII frames (default 0.25; with --ascii)"
+    )
+    replay.add_argument(
+        "--log", help="write the battle log, JSON Lines, to this file (default: none)"
+    )
     replay.set_defaults(run=_cmd_replay)
     return parser
 

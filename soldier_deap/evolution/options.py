@@ -29,6 +29,27 @@ from soldier_deap.evolution.toolbox import GPConfig
 from soldier_deap.rules import DEFAULT_RULES
 
 
+def _preset_default(dest):
+    """The help words of a setting that ``--preset`` fills: its value under each preset.
+
+    ``"default from --preset: strong V; paper W"`` (the default preset first, and
+    a primitive set's own value, :data:`.presets.SET_PRESETS`, after its preset's),
+    or ``"default V under every --preset"`` when they all agree.
+    """
+    names = [presets.DEFAULT_PRESET, *sorted(set(presets.PRESETS) - {presets.DEFAULT_PRESET})]
+    words = []
+    for name in names:
+        text = f"{name} {presets.PRESETS[name][dest]}"
+        for (preset, set_name), values in presets.SET_PRESETS.items():
+            if preset == name and dest in values:
+                text += f" or, for the {set_name} set, {values[dest]}"
+        words.append(text)
+    values = {presets.PRESETS[name][dest] for name in names}
+    if len(values) == 1 and all(dest not in v for v in presets.SET_PRESETS.values()):
+        return f"default {values.pop()} under every --preset"
+    return f"default from --preset: {'; '.join(words)}"
+
+
 def add_run_arguments(parser, set_name="stack", fitness=None):
     """Add the options of a GP run to an ``argparse`` parser.
 
@@ -52,55 +73,73 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         help="search settings: 'paper' as the paper writes them, 'strong' the study's best"
         f" (docs/quality.md); options given here win (default {presets.DEFAULT_PRESET})",
     )
+    # a script's own fitness (plain GP's points phase) wins over the preset's
+    fitness_default = (
+        f"default {fitness}, whatever the --preset" if fitness else _preset_default("fitness")
+    )
     parser.add_argument(
-        "--fitness", default=fitness, choices=sorted(scores.FITNESSES), help="(from --preset)"
+        "--fitness",
+        default=fitness,
+        choices=sorted(scores.FITNESSES),
+        help=f"the fitness that scores an individual's battles ({fitness_default})",
     )
     parser.add_argument(
         "--selection",
         default=None,
         choices=selection.SELECTIONS,
-        help="parent selection (from --preset): tournament, double tournament (bloat"
-        " control) or lexicase over the generation's battles",
+        help="parent selection: tournament, double tournament (bloat control) or lexicase"
+        f" over the generation's battles ({_preset_default('selection')})",
     )
     parser.add_argument(
         "--cases",
         default=None,
         choices=tuple(scores.CASE_LEVELS),
-        help="lexicase's case score of a battle (from --preset: approach for the typed set"
-        " under strong, else staged): staged (not found, found,"
+        help="lexicase's case score of a battle: staged (not found, found,"
         " hit, won, won unhurt), survive (a draw above a loss), close (survive, ties broken"
         " by how close a first shot at an enemy that did not see the soldier was) or"
-        " approach (survive, and that closeness as a second case of each battle)",
+        " approach (survive, and that closeness as a second case of each battle)"
+        f" ({_preset_default('cases')})",
     )
     parser.add_argument(
         "--lexicase-ties",
         default=None,
         choices=selection.TIES,
-        help="lexicase's pick among individuals tied on every battle (from --preset):"
-        " random, or the smallest (bloat control)",
+        help="lexicase's pick among individuals tied on every battle: random, or the"
+        f" smallest (bloat control) ({_preset_default('lexicase_ties')})",
     )
     parser.add_argument(
         "--mutation",
         default=None,
         choices=tuple(MUTATIONS),
-        help="mutation (from --preset): a subtree replaced, or mixed (a subtree replaced, a"
-        " new condition wrapped round a subtree, or a node taken away)",
+        help="mutation: a subtree replaced, or mixed (a subtree replaced, a new condition"
+        f" wrapped round a subtree, or a node taken away) ({_preset_default('mutation')})",
     )
     parser.add_argument(
-        "--tournament", type=positive_int, default=None, help="tournament size (from --preset)"
+        "--tournament",
+        type=positive_int,
+        default=None,
+        help=f"tournament size ({_preset_default('tournament')})",
     )
     parser.add_argument(
-        "--islands", type=positive_int, default=None, help="demes with ring migration"
+        "--islands",
+        type=positive_int,
+        default=None,
+        help=f"demes with ring migration; 1: one population ({_preset_default('islands')})",
     )
     parser.add_argument(
-        "--migrate-every", type=positive_int, default=10, metavar="G", help="with --islands"
+        "--migrate-every",
+        type=positive_int,
+        default=10,
+        metavar="G",
+        help="with --islands above 1: a migration every G generations (default 10)",
     )
     parser.add_argument(
         "--retest",
         type=non_negative_int,
         default=None,
         metavar="B",
-        help="play the 10 best of each generation on B more battles (from --preset)",
+        help="play the 10 best of each generation on B more battles (0: none;"
+        f" {_preset_default('retest')})",
     )
     parser.add_argument(
         "--polish",
@@ -108,7 +147,7 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         default=None,
         metavar="G",
         help="every G generations, race every guard edit of the best program and keep the"
-        " winner (a local search; from --preset; 0: never)",
+        f" winner (a local search; 0: never; {_preset_default('polish')})",
     )
     parser.add_argument(
         "--polish-battles",
@@ -124,8 +163,8 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         default=None,
         metavar="G",
         help="train the first G generations on rules whose hit probability falls faster with"
-        " distance, eased linearly back to the rules' own (from --preset: 300 for the typed"
-        " set under strong, else 0: never)",
+        " distance, eased linearly back to the rules' own (0: never;"
+        f" {_preset_default('curriculum')})",
     )
     parser.add_argument(
         "--curriculum-slope",
@@ -140,18 +179,25 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         type=probability,
         default=None,
         metavar="P",
-        help="the lowest hit probability a curriculum starts from, eased like the slope (from"
-        " --preset: 0, a shot from afar never hits at first, for the typed set under strong;"
-        f" else the rules' own {DEFAULT_RULES.hit_floor} throughout)",
+        help="the lowest hit probability a curriculum starts from, eased like the slope"
+        " (default from --preset: 0, a shot from afar never hits at first, for the typed set"
+        f" under strong; else the rules' own {DEFAULT_RULES.hit_floor} throughout)",
     )
     parser.add_argument(
-        "--population", type=positive_int, default=None, help="(from --preset: paper 2000)"
+        "--population",
+        type=positive_int,
+        default=None,
+        help=f"individuals of a generation ({_preset_default('population')})",
     )
     parser.add_argument(
         "--generations", type=positive_int, default=1000, help="most generations (default 1000)"
     )
     parser.add_argument(
-        "--minutes", type=positive_minutes, default=None, help="stop after this long"
+        "--minutes",
+        type=positive_minutes,
+        default=None,
+        help="stop after this many minutes in all, the time before a resume included"
+        " (default: no time limit)",
     )
     parser.add_argument(
         "--seed", type=non_negative_int, default=0, help="fixes the whole run (default 0)"
@@ -160,13 +206,17 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         "--map",
         default=DEFAULT_MAP,
         help="shipped map name or map file; several, separated by commas, spread the"
-        " battles of every evaluation evenly over them (the final test is on the first)",
+        " battles of every evaluation evenly over them (the final test is on the first;"
+        f" default {DEFAULT_MAP})",
     )
     parser.add_argument(
         "--out", default=None, help="output folder (default: a new runs/SET-FITNESS-SEED[-N])"
     )
     parser.add_argument(
-        "--battles", type=positive_int, default=None, help="battles per evaluation (from --preset)"
+        "--battles",
+        type=positive_int,
+        default=None,
+        help=f"battles per evaluation ({_preset_default('battles')})",
     )
     parser.add_argument(
         "--elites",
@@ -189,13 +239,24 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         help="checkpoints take at most this share of the run's time; 1: every K generations"
         " (default 0.05)",
     )
-    parser.add_argument("--resume", default=None, metavar="FILE", help="continue a checkpoint")
-    parser.add_argument("--workers", type=positive_int, default=1, help="processes without SCOOP")
+    parser.add_argument(
+        "--resume",
+        default=None,
+        metavar="FILE",
+        help="continue a checkpoint (default: none, a new run)",
+    )
+    parser.add_argument(
+        "--workers",
+        type=positive_int,
+        default=1,
+        help="evaluation processes without SCOOP (default 1: in this process)",
+    )
     parser.add_argument(
         "--validation-battles",
         type=non_negative_int,
         default=5000,
-        help="pick the champion among the hall of fame on N battles (0: its top)",
+        help="pick the champion among the hall of fame on this many battles (default 5000;"
+        " 0: its top)",
     )
     parser.add_argument(
         "--test-battles",
@@ -207,7 +268,7 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
         "--test-seed",
         type=non_negative_int,
         default=0,
-        help="seed of the final test (its battles are never training battles)",
+        help="seed of the final test (its battles are never training battles; default 0)",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     return parser
@@ -238,18 +299,42 @@ def _share(text):
 def add_cgp_arguments(parser, context="rooms", evolve_contexts=False):
     """Add the options of a contextual GP run to an ``argparse`` parser."""
     parser.add_argument(
-        "--context", default=context, choices=("rooms", "stages", "nearest xy", "nearest generic")
+        "--context",
+        default=context,
+        choices=("rooms", "stages", "nearest xy", "nearest generic"),
+        help="the genes' contexts: one gene per room of the map or per stage of the battle,"
+        " or a point each in a measurement space (xy or generic) where the gene with the"
+        " nearest point runs"
+        + (f" (default {context})" if context else " (default: none, plain GP)"),
     )
-    parser.add_argument("--genes", type=positive_int, default=2, help="first genes (nearest)")
-    parser.add_argument("--max-genes", type=positive_int, default=8)
+    parser.add_argument(
+        "--genes",
+        type=positive_int,
+        default=2,
+        help="first genes of a nearest-contexts individual (default 2)",
+    )
+    parser.add_argument(
+        "--max-genes",
+        type=positive_int,
+        default=8,
+        help="with --evolve-contexts: the best individual grows genes up to this many (default 8)",
+    )
     parser.add_argument(
         "--gene-start",
         choices=("random", "same"),
         default=CGPConfig.gene_start,
-        help="new individuals: a random tree per gene, or one tree copied into every gene",
+        help="new individuals: a random tree per gene, or one tree copied into every gene"
+        f" (default {CGPConfig.gene_start})",
     )
-    parser.add_argument(
+    evolve = parser.add_argument(
         "--evolve-contexts", action=argparse.BooleanOptionalAction, default=evolve_contexts
+    )
+    # set after the action is made: Python 3.10's BooleanOptionalAction would append
+    # its own "(default: False)" to a help given to add_argument
+    evolve.help = (
+        "nearest contexts: their points move, and every --specialize-every generations the"
+        " best individual tries to grow a gene (default "
+        + ("--evolve-contexts)" if evolve_contexts else "--no-evolve-contexts)")
     )
     parser.add_argument(
         "--warm-share",
@@ -259,21 +344,37 @@ def add_cgp_arguments(parser, context="rooms", evolve_contexts=False):
         help="share of the budget spent with genes tied to one tree (plain GP) before they"
         f" untie (default {CGPConfig.warm_share}; 0: contextual from the start)",
     )
-    parser.add_argument("--specialize-every", type=non_negative_int, default=25, metavar="G")
-    parser.add_argument("--refine-every", type=non_negative_int, default=25, metavar="G")
+    parser.add_argument(
+        "--specialize-every",
+        type=non_negative_int,
+        default=25,
+        metavar="G",
+        help="with --evolve-contexts: every G generations the best individual tries to grow"
+        " a gene (default 25; 0: never)",
+    )
+    parser.add_argument(
+        "--refine-every",
+        type=non_negative_int,
+        default=25,
+        metavar="G",
+        help="contexts that do not evolve (rooms, stages, or fixed points): every G"
+        f" generations each gene of the {CGPConfig.refine_best} best individuals is refined"
+        " by a small GP, the other genes held fixed (default 25; 0: never)",
+    )
     parser.add_argument(
         "--specialize-start",
         choices=("random", "mutants"),
         default=None,
         help="specialization's candidates: random trees (the paper) or mutants of the gene"
-        " that holds their context (from --preset)",
+        f" that holds their context ({_preset_default('specialize_start')})",
     )
     parser.add_argument(
         "--specialize-budget",
         type=_budget,
         default=(100, 200, 400),
         metavar="FIXED,PATIENCE,MAX",
-        help="specialization: generations with fixed contexts, patience, most generations",
+        help="specialization: generations with fixed contexts, patience, most generations"
+        " (default 100,200,400)",
     )
     return parser
 
