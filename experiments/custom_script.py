@@ -65,7 +65,8 @@ def main(argv=None):
     toolbox.register("mutate", operators.mutSubtree, expr=toolbox.expr_mut, pset=pset)
     for name in ("mate", "mutate"):
         toolbox.decorate(name, gp.staticLimit(key=len, max_value=DEFAULT_RULES.max_nodes))
-        toolbox.decorate(name, gp.staticLimit(key=operator.attrgetter("height"), max_value=17))
+        height = operator.attrgetter("height")
+        toolbox.decorate(name, gp.staticLimit(key=height, max_value=DEFAULT_RULES.max_height))
 
     # 4. Statistics and a hall of fame, as in DEAP's examples.
     stats = tools.Statistics(lambda ind: ind.fitness.values[0])
