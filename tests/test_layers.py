@@ -27,16 +27,26 @@ def layer_of(part):
     raise AssertionError(f"soldier_deap.{part} is in no layer of {__file__}")
 
 
+def _absolute(node, path):
+    # the module an ``ImportFrom`` names, relative ones (``from . import x``) resolved
+    if node.level == 0:
+        return node.module
+    package = os.path.relpath(os.path.dirname(path), os.path.dirname(PACKAGE)).split(os.sep)
+    base = package[: len(package) - (node.level - 1)]
+    return ".".join(base + ([node.module] if node.module else []))
+
+
 def imports(path):
     """The top-level parts of ``soldier_deap`` a module imports (at any depth in it)."""
     tree = ast.parse(open(path, encoding="utf-8").read(), path)
     found = set()
     for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            if node.module == "soldier_deap":
+        if isinstance(node, ast.ImportFrom) and (node.module or node.level):
+            module = _absolute(node, path)
+            if module == "soldier_deap":
                 found.update(alias.name for alias in node.names)
-            elif node.module.startswith("soldier_deap."):
-                found.add(node.module.split(".")[1])
+            elif module.startswith("soldier_deap."):
+                found.add(module.split(".")[1])
         elif isinstance(node, ast.Import):
             found.update(
                 a.name.split(".")[1] for a in node.names if a.name.startswith("soldier_deap.")
@@ -70,3 +80,9 @@ def test_the_rule_catches_an_upward_import(tmp_path):
     bad = tmp_path / "bad.py"
     bad.write_text("from soldier_deap.engine.play import tally\n")
     assert imports(bad) == {"engine"} and layer_of("engine") > layer_of("programs")
+
+
+def test_relative_imports_are_resolved_against_the_module_s_package():
+    # scores.py and arena/maps.py import with dots: the check must see those parts too
+    assert {"records", "rules"} <= imports(os.path.join(PACKAGE, "scores.py"))
+    assert {"atomic", "codes"} <= imports(os.path.join(PACKAGE, "arena", "maps.py"))
