@@ -295,9 +295,19 @@ def _candidate_fitness(candidate):
     return candidate.fitness
 
 
-def cgp_extra_step(population, toolbox, generation):
-    """The step between generations of a contextual run; returns individuals to insert."""
+def cgp_extra_step(population, toolbox, generation, out=None):
+    """The step between generations of a contextual run; returns individuals to insert.
+
+    ``out`` (a text stream, or ``None`` for silence) gets a line when a
+    specialization or refinement step starts and one when it ends: a step can
+    take as long as many generations.
+    """
     config, spec = toolbox.config, toolbox.context
+
+    def say(text):
+        if out is not None:
+            print(text, file=out, flush=True)
+
     ranked = sorted(population, key=lambda ind: ind.fitness, reverse=True)
     if spec.has_points and config.evolve_contexts:
         if not config.specialize_every or (generation + 1) % config.specialize_every:
@@ -305,7 +315,9 @@ def cgp_extra_step(population, toolbox, generation):
         best = ranked[0]
         if len(best) >= config.max_genes:
             return []
-        grown, _report = specialize(
+        say(f"specialization after generation {generation}: the best of {len(best)} genes"
+            " tries a new gene")  # fmt: skip
+        grown, report = specialize(
             best,
             lambda gene_lists: _fitness_of(gene_lists, toolbox, generation),
             toolbox.pset,
@@ -314,14 +326,24 @@ def cgp_extra_step(population, toolbox, generation):
             rules=toolbox.rules,
             **dict(config.specialize_options),
         )
+        outcome = (
+            f"a gene at {report['point']} joins ({len(grown)} genes)"
+            if report["succeeded"]
+            else f"no candidate beat it (stopped: {report['stopped']})"
+        )
+        say(f"specialization: {report['generations']} generations,"
+            f" {report['candidates']} candidates; {outcome}")  # fmt: skip
         return [] if grown is best else [toolbox.individual_from(grown)]
     if not config.refine_every or (generation + 1) % config.refine_every:
         return []
+    chosen = ranked[: config.refine_best]
+    say(f"refinement after generation {generation}: every gene of the best {len(chosen)}")
     refined = []
-    for ind in ranked[: config.refine_best]:
+    for ind in chosen:
         current = ind
         for index in range(len(ind)):
             current = refine_gene(current, index, toolbox, generation)
         if current is not ind:
             refined.append(current)
+    say(f"refinement: {len(refined)} of {len(chosen)} improved")
     return refined

@@ -8,6 +8,7 @@ battle indices no run trains on) and ``progress.png`` (fitness and the four
 rates over generations).
 """
 
+import functools
 import os
 import signal
 import sys
@@ -54,7 +55,7 @@ def run(args, out=sys.stdout):
     arena = arenas[0]  # the map of the final test
     if isinstance(config, CGPConfig):
         toolbox = make_cgp_toolbox(config, arenas, DEFAULT_RULES, args.seed)
-        extra_step = cgp_extra_step
+        extra_step = functools.partial(cgp_extra_step, out=None if args.quiet else out)
     else:
         toolbox = make_toolbox(config, arenas, DEFAULT_RULES, args.seed)
         extra_step = None

@@ -105,6 +105,9 @@ def test_cgp_experiment_scripts_run_on_a_tiny_budget(script, tmp_path):
     done = run_script(args, tmp_path)
     assert done.returncode == 0, done.stderr
     assert "Successful test" in done.stdout
+    # the step between generations says when it starts and how it ended
+    step = "specialization" if "auto" in script else "refinement"
+    assert f"{step} after generation" in done.stdout and f"\n{step}: " in done.stdout
     best = load_behaviour(tmp_path / "out" / "best.txt")
     assert best.context is not None
     assert read_checkpoint(tmp_path / "out" / "checkpoint.json")["meta"]["context"]
