@@ -95,7 +95,7 @@ def statistics():
 
 def describe(individual):
     """``(text, size)`` of an individual: its line and node count, or its genes' (GP or CGP)."""
-    if isinstance(individual, list) and individual and isinstance(individual[0], Gene):
+    if _is_contextual(individual):
         text = " | ".join(f"{gene.point} {gene.tree}" for gene in individual)
         return text, sum(len(gene.tree) for gene in individual)
     return str(individual), len(individual)
@@ -105,7 +105,7 @@ def best_rates(individual):
     """Return the four rates (and fitness) of an evaluated individual, JSON-ready."""
     r = scores.rates(individual.tally)
     text, size = describe(individual)
-    return {
+    out = {
         "perfect": r["perfect"]["rate"],
         "success": r["success"]["rate"],
         "found": r["found"]["rate"],
@@ -114,6 +114,13 @@ def best_rates(individual):
         "size": size,
         "program": text,
     }
+    if _is_contextual(individual):
+        out["genes"] = len(individual)  # "size" counts the nodes of all of them
+    return out
+
+
+def _is_contextual(individual):
+    return isinstance(individual, list) and bool(individual) and isinstance(individual[0], Gene)
 
 
 def invalidate(individual):

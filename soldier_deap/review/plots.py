@@ -54,15 +54,34 @@ def plot_run(entries, path, title=None):
     ax_rates.set_ylabel("best individual, % of its battles")
     ax_rates.set_ylim(0, 100)
     ax_rates.legend(loc="upper left")
-    ax_size.plot(gens, [np.ravel(e["size"]["avg"])[0] for e in entries], label="mean size")
+    mean_size = [np.ravel(e["size"]["avg"])[0] for e in entries]
     ax_size.plot(gens, [e["best"]["size"] for e in entries], label="best's size")
-    ax_size.set_ylabel("nodes (contextual: genes)")
+    if _contextual(entries):
+        # a contextual log's size statistics count genes; the best's size, all its nodes
+        ax_size.set_ylabel("nodes of the best (all genes)")
+        ax_genes = ax_size.twinx()
+        ax_genes.step(gens, mean_size, "C2--", where="post", label="mean genes")
+        if all("genes" in e["best"] for e in entries):
+            ax_genes.step(gens, [e["best"]["genes"] for e in entries], "C3:", where="post",
+                          label="best's genes")  # fmt: skip
+        ax_genes.set_ylabel("genes")
+        ax_genes.legend(loc="upper right")
+    else:
+        ax_size.plot(gens, mean_size, label="mean size")
+        ax_size.set_ylabel("nodes")
     ax_size.set_xlabel("generation")
     ax_size.legend(loc="upper left")
     fig.suptitle(title or os.path.basename(os.path.dirname(os.path.abspath(path))))
     fig.tight_layout()
     _save(fig, path)
     plt.close(fig)
+
+
+def _contextual(entries):
+    # a GP program's line starts with its root; a contextual one's with its first gene's
+    # context (logs before "genes" was logged have only the line)
+    best = entries[0]["best"]
+    return "genes" in best or not best.get("program", "RETURN(").startswith("RETURN(")
 
 
 def gene_usage(trees, selector, arena, pset, seed=0, battles=500, first_battle=0):

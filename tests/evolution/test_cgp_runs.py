@@ -1,4 +1,5 @@
 import dataclasses
+import json
 import os
 import random
 
@@ -108,6 +109,9 @@ def test_cgp_experiment_scripts_run_on_a_tiny_budget(script, tmp_path):
     # the step between generations says when it starts and how it ended
     step = "specialization" if "auto" in script else "refinement"
     assert f"{step} after generation" in done.stdout and f"\n{step}: " in done.stdout
+    last = json.loads((tmp_path / "out" / "log.jsonl").read_text().splitlines()[-1])["best"]
+    assert last["genes"] == last["program"].count(" | ") + 1  # one " | " between genes
+    assert last["size"] > last["genes"]  # the nodes of all the genes
     best = load_behaviour(tmp_path / "out" / "best.txt")
     assert best.context is not None
     assert read_checkpoint(tmp_path / "out" / "checkpoint.json")["meta"]["context"]

@@ -51,3 +51,33 @@ def test_plot_gene_usage_draws_one_panel_per_gene(tmp_path):
     with Image.open(path) as image:
         width, height = image.size
     assert width == 1280 and height == 680  # 4 columns, 2 rows
+
+
+def test_a_contextual_log_draws_its_genes_apart_from_the_nodes(tmp_path, monkeypatch):
+    from soldier_deap.review import plots
+
+    def cgp_entry(gen):
+        e = entry(gen)
+        e["size"] = {"avg": 1.0 + gen / 4}  # a contextual log's size statistics count genes
+        e["best"] = dict(e["best"], genes=1 + gen // 2, program=f"[3.0, 4.0] {WALKER}")
+        return e
+
+    drawn = {}
+    real_save = plots._save
+
+    def keep(fig, path):
+        drawn[path] = [ax.get_ylabel() for ax in fig.axes]
+        real_save(fig, path)
+
+    monkeypatch.setattr(plots, "_save", keep)
+    plot_run([cgp_entry(g) for g in range(5)], tmp_path / "cgp.png")
+    plot_run([dict(entry(g), best=dict(entry(g)["best"], program=WALKER)) for g in range(5)],
+             tmp_path / "gp.png")  # fmt: skip
+    assert "genes" in drawn[tmp_path / "cgp.png"]
+    assert "nodes of the best (all genes)" in drawn[tmp_path / "cgp.png"]
+    assert "genes" not in drawn[tmp_path / "gp.png"] and "nodes" in drawn[tmp_path / "gp.png"]
+    # a log from before "genes" was logged is still known by its first gene's context
+    old = [cgp_entry(g) for g in range(3)]
+    for e in old:
+        del e["best"]["genes"]
+    assert plots._contextual(old) and not plots._contextual([entry(0)])
