@@ -333,6 +333,8 @@ def evaluate_population(population, spec, generation, map_=map, chunks=1):
         evaluated = evaluations_of(population, spec, generation)
         for ind, (tally, cases) in zip(population, evaluated, strict=True):
             ind.fitness.values = values(tally)
+            if cases is not None:
+                cases.flags.writeable = False  # replaced by the next evaluation, never changed
             ind.tally, ind.cases = tally, cases
         return len(population)
     pieces = chunked(list(range(len(population))), chunks)

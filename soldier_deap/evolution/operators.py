@@ -30,13 +30,20 @@ from soldier_deap.scores import Tally
 _IMMUTABLE = (type(None), bool, int, float, str, bytes, Tally)
 
 
+def _read_only(value):
+    # a numpy array marked read-only, as evaluation marks each battle's case scores
+    # (it replaces them on the next evaluation and never writes into them)
+    return isinstance(value, np.ndarray) and not value.flags.writeable
+
+
 def clone(individual):
     """Return a copy of ``individual`` that shares nothing mutable with it.
 
     For a ``gp.PrimitiveTree`` (a ``creator`` individual) it equals DEAP's
     ``copy.deepcopy``: a new list of the same node objects (DEAP's deep copy of
     a tree shares the nodes too), a new fitness with the same values, and the
-    other attributes copied (immutable ones, such as the ``tally``, shared).
+    other attributes copied (immutable ones, such as the ``tally``, and read-only
+    numpy arrays, such as lexicase's ``cases``, shared).
     Anything else is deep-copied. Register it as ``toolbox.clone``.
     """
     if not isinstance(individual, gp.PrimitiveTree):
@@ -53,7 +60,7 @@ def clone(individual):
             fitness = value.__class__.__new__(value.__class__)
             fitness.__dict__.update(value.__dict__)
             value = fitness
-        elif not isinstance(value, _IMMUTABLE):
+        elif not isinstance(value, _IMMUTABLE) and not _read_only(value):
             value = copy.deepcopy(value)
         attributes[name] = value
     new.__dict__.update(attributes)

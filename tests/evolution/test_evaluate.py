@@ -68,6 +68,8 @@ def test_fast_tallies_and_tasks_equal_outcome_by_outcome_scoring(maps, levels):
         assert a.fitness.values == b.fitness.values == scores.get_fitness("staged").values(tally)
         assert a.tally == b.tally == tally
         assert np.array_equal(a.cases, cases) and np.array_equal(b.cases, cases)
+        if cases is not None:  # never written into, so clones may share them
+            assert not a.cases.flags.writeable and not b.cases.flags.writeable
 
 
 def test_a_task_carries_packed_code_not_text():

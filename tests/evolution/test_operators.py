@@ -115,6 +115,12 @@ def test_clone_is_deepcopy_of_a_tree_and_shares_nothing_mutable():
     fast[len(fast) - 1] = sets.constant(toolbox.pset, 7.5)  # a leaf of ADF4's body
     del fast.fitness.values
     assert list(ind) == list(slow) and ind.fitness.values == (1.0, 0.25)
+    # read-only case scores (as evaluation leaves them) are shared, a writable array is not
+    ind.cases.flags.writeable = False
+    shared = operators.clone(ind)
+    assert shared.cases is ind.cases
+    with pytest.raises(ValueError):
+        shared.cases[0] = 3
     genes = [ind, ind]
     assert operators.clone(genes) == genes and operators.clone(genes)[0] is not ind
 
