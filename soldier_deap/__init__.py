@@ -42,7 +42,7 @@ _EXPORTS = {
     "new_state": "soldier_deap.evolution.algorithms",
     "Evaluator": "soldier_deap.evolution.evaluate",
     "EvalSpec": "soldier_deap.evolution.evaluate",
-    "RunSettings": "soldier_deap.evolution.options",
+    "RunSettings": "soldier_deap.evolution.settings",
     "run": "soldier_deap.evolution.run",
 }
 

@@ -194,9 +194,12 @@ def release(token):
 def add_folder_arguments(parser):
     """Add ``--overwrite`` to a run's ``argparse`` parser (once)."""
     if "--overwrite" not in parser._option_string_actions:
+        from soldier_deap.evolution.settings import option
+
         parser.add_argument(
             "--overwrite",
             action="store_true",
+            **option("overwrite"),
             help="replace the files of another run in --out (else such a folder is refused)",
         )
     return parser

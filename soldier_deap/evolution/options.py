@@ -9,21 +9,10 @@ checkpoint keeps (a resume must match it).
 """
 
 import argparse
-import dataclasses
 
-from soldier_deap import scores
-from soldier_deap.arena import DEFAULT_MAP
-from soldier_deap.argtypes import (
-    hit_slope,
-    non_negative_int,
-    positive_int,
-    positive_minutes,
-    probability,
-    share,
-)
-from soldier_deap.evolution import curriculum, presets, selection
+from soldier_deap.evolution import presets
 from soldier_deap.evolution.cgp import CGPConfig
-from soldier_deap.evolution.operators import MUTATIONS
+from soldier_deap.evolution.settings import DEFAULTS, RunSettings, option  # noqa: F401 - its home
 from soldier_deap.evolution.techniques import TECHNIQUES, script_fitness
 from soldier_deap.evolution.toolbox import GPConfig
 from soldier_deap.rules import DEFAULT_RULES
@@ -50,28 +39,29 @@ def _preset_default(dest):
     return f"default from --preset: {'; '.join(words)}"
 
 
-def add_run_arguments(parser, set_name="stack", fitness=None):
+def add_run_arguments(parser, set_name=DEFAULTS.set_name, fitness=DEFAULTS.fitness):
     """Add the options of a GP run to an ``argparse`` parser.
 
+    Each option's default, type and choices are those of the
+    :class:`~.settings.RunSettings` field of the same name (:func:`.settings.option`).
     The search settings (``--fitness``, ``--selection``, ``--cases``,
     ``--lexicase-ties``, ``--mutation``, ``--tournament``,
     ``--battles``, ``--islands``, ``--retest``) default to ``None`` and are
     filled from ``--preset`` by :func:`resolve_preset` (``fitness``, when given,
     is the script's own default and wins over the preset's).
     """
+    d = DEFAULTS
     parser.add_argument(
         "--set",
         dest="set_name",
-        default=set_name,
-        choices=("plain", "stack", "typed"),
+        **option("set_name", default=set_name),
         help=f"primitive set (default {set_name})",
     )
     parser.add_argument(
         "--preset",
-        default=presets.DEFAULT_PRESET,
-        choices=sorted(presets.PRESETS),
+        **option("preset"),
         help="search settings: 'paper' as the paper writes them, 'strong' the study's best"
-        f" (docs/quality.md); options given here win (default {presets.DEFAULT_PRESET})",
+        f" (docs/quality.md); options given here win (default {d.preset})",
     )
     # a script's own fitness (plain GP's points phase) wins over the preset's
     fitness_default = (
@@ -79,21 +69,18 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
     )
     parser.add_argument(
         "--fitness",
-        default=fitness,
-        choices=sorted(scores.FITNESSES),
+        **option("fitness", default=fitness),
         help=f"the fitness that scores an individual's battles ({fitness_default})",
     )
     parser.add_argument(
         "--selection",
-        default=None,
-        choices=selection.SELECTIONS,
+        **option("selection"),
         help="parent selection: tournament, double tournament (bloat control) or lexicase"
         f" over the generation's battles ({_preset_default('selection')})",
     )
     parser.add_argument(
         "--cases",
-        default=None,
-        choices=tuple(scores.CASE_LEVELS),
+        **option("cases"),
         help="lexicase's case score of a battle: staged (not found, found,"
         " hit, won, won unhurt), survive (a draw above a loss), close (survive, ties broken"
         " by how close a first shot at an enemy that did not see the soldier was) or"
@@ -102,65 +89,56 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
     )
     parser.add_argument(
         "--lexicase-ties",
-        default=None,
-        choices=selection.TIES,
+        **option("lexicase_ties"),
         help="lexicase's pick among individuals tied on every battle: random, or the"
         f" smallest (bloat control) ({_preset_default('lexicase_ties')})",
     )
     parser.add_argument(
         "--mutation",
-        default=None,
-        choices=tuple(MUTATIONS),
+        **option("mutation"),
         help="mutation: a subtree replaced, or mixed (a subtree replaced, a new condition"
         f" wrapped round a subtree, or a node taken away) ({_preset_default('mutation')})",
     )
     parser.add_argument(
         "--tournament",
-        type=positive_int,
-        default=None,
+        **option("tournament"),
         help=f"tournament size ({_preset_default('tournament')})",
     )
     parser.add_argument(
         "--islands",
-        type=positive_int,
-        default=None,
+        **option("islands"),
         help=f"demes with ring migration; 1: one population ({_preset_default('islands')})",
     )
     parser.add_argument(
         "--migrate-every",
-        type=positive_int,
-        default=10,
+        **option("migrate_every"),
         metavar="G",
-        help="with --islands above 1: a migration every G generations (default 10)",
+        help=f"with --islands above 1: a migration every G generations (default {d.migrate_every})",
     )
     parser.add_argument(
         "--retest",
-        type=non_negative_int,
-        default=None,
+        **option("retest"),
         metavar="B",
         help="play the 10 best of each generation on B more battles (0: none;"
         f" {_preset_default('retest')})",
     )
     parser.add_argument(
         "--polish",
-        type=non_negative_int,
-        default=None,
+        **option("polish"),
         metavar="G",
         help="every G generations, race every guard edit of the best program and keep the"
         f" winner (a local search; 0: never; {_preset_default('polish')})",
     )
     parser.add_argument(
         "--polish-battles",
-        type=positive_int,
-        default=200,
+        **option("polish_battles"),
         metavar="B",
         help="battles of a polish race's first stage; the next two play 10 B and 100 B"
-        " (default 200)",
+        f" (default {d.polish_battles})",
     )
     parser.add_argument(
         "--curriculum",
-        type=non_negative_int,
-        default=None,
+        **option("curriculum"),
         metavar="G",
         help="train the first G generations on rules whose hit probability falls faster with"
         " distance, eased linearly back to the rules' own (0: never;"
@@ -168,16 +146,14 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
     )
     parser.add_argument(
         "--curriculum-slope",
-        type=hit_slope,
-        default=curriculum.DEFAULT_START_SLOPE,
+        **option("curriculum_slope"),
         metavar="S",
         help="the hit probability's loss per cell that a curriculum starts from (default"
-        f" {curriculum.DEFAULT_START_SLOPE}; the rules' own is {DEFAULT_RULES.hit_slope})",
+        f" {d.curriculum_slope}; the rules' own is {DEFAULT_RULES.hit_slope})",
     )
     parser.add_argument(
         "--curriculum-floor",
-        type=probability,
-        default=None,
+        **option("curriculum_floor"),
         metavar="P",
         help="the lowest hit probability a curriculum starts from, eased like the slope"
         " (default from --preset: 0, a shot from afar never hits at first, for the typed set"
@@ -185,123 +161,98 @@ def add_run_arguments(parser, set_name="stack", fitness=None):
     )
     parser.add_argument(
         "--population",
-        type=positive_int,
-        default=None,
+        **option("population"),
         help=f"individuals of a generation ({_preset_default('population')})",
     )
     parser.add_argument(
-        "--generations", type=positive_int, default=1000, help="most generations (default 1000)"
+        "--generations",
+        **option("generations"),
+        help=f"most generations (default {d.generations})",
     )
     parser.add_argument(
         "--minutes",
-        type=positive_minutes,
-        default=None,
+        **option("minutes"),
         help="stop after this many minutes in all, the time before a resume included"
         " (default: no time limit)",
     )
-    parser.add_argument(
-        "--seed", type=non_negative_int, default=0, help="fixes the whole run (default 0)"
-    )
+    parser.add_argument("--seed", **option("seed"), help=f"fixes the whole run (default {d.seed})")
     parser.add_argument(
         "--map",
-        default=DEFAULT_MAP,
+        **option("map"),
         help="shipped map name or map file; several, separated by commas, spread the"
         " battles of every evaluation evenly over them (the final test is on the first;"
-        f" default {DEFAULT_MAP})",
+        f" default {d.map})",
     )
     parser.add_argument(
-        "--out", default=None, help="output folder (default: a new runs/SET-FITNESS-SEED[-N])"
+        "--out",
+        **option("out"),
+        help="output folder (default: a new runs/SET-FITNESS-SEED[-N])",
     )
     parser.add_argument(
         "--battles",
-        type=positive_int,
-        default=None,
+        **option("battles"),
         help=f"battles per evaluation ({_preset_default('battles')})",
     )
     parser.add_argument(
         "--elites",
-        type=non_negative_int,
-        default=1,
-        help="best of the hall of fame copied into each new population (default 1)",
+        **option("elites"),
+        help=f"best of the hall of fame copied into each new population (default {d.elites})",
     )
     parser.add_argument(
         "--checkpoint-every",
-        type=positive_int,
-        default=1,
+        **option("checkpoint_every"),
         metavar="K",
-        help="a checkpoint after every K generations at most (default 1)",
+        help=f"a checkpoint after every K generations at most (default {d.checkpoint_every})",
     )
     parser.add_argument(
         "--checkpoint-share",
-        type=share,
-        default=0.05,
+        **option("checkpoint_share"),
         metavar="F",
         help="checkpoints take at most this share of the run's time; 1: every K generations"
-        " (default 0.05)",
+        f" (default {d.checkpoint_share})",
     )
     parser.add_argument(
         "--resume",
-        default=None,
+        **option("resume"),
         metavar="FILE",
         help="continue a checkpoint (default: none, a new run)",
     )
     parser.add_argument(
         "--workers",
-        type=positive_int,
-        default=1,
-        help="evaluation processes without SCOOP (default 1: in this process)",
+        **option("workers"),
+        help=f"evaluation processes without SCOOP (default {d.workers}: in this process)",
     )
     parser.add_argument(
         "--validation-battles",
-        type=non_negative_int,
-        default=5000,
-        help="pick the champion among the hall of fame on this many battles (default 5000;"
-        " 0: its top)",
+        **option("validation_battles"),
+        help="pick the champion among the hall of fame on this many battles (default"
+        f" {d.validation_battles}; 0: its top)",
     )
     parser.add_argument(
         "--test-battles",
-        type=non_negative_int,
-        default=400_000,
-        help="battles of the champion's final test (default 400000; 0: none)",
+        **option("test_battles"),
+        help=f"battles of the champion's final test (default {d.test_battles}; 0: none)",
     )
     parser.add_argument(
         "--test-seed",
-        type=non_negative_int,
-        default=0,
-        help="seed of the final test (its battles are never training battles; default 0)",
+        **option("test_seed"),
+        help="seed of the final test (its battles are never training battles; default"
+        f" {d.test_seed})",
     )
-    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    parser.add_argument("--quiet", action="store_true", **option("quiet"), help="no progress lines")
     return parser
 
 
-def _budget(text):
-    try:
-        fixed, patience, most = (int(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected three integers FIXED,PATIENCE,MAX, got {text!r}"
-        ) from None
-    if min(fixed, patience, most) < 0:
-        raise argparse.ArgumentTypeError(f"generation counts must be >= 0, got {text!r}")
-    return fixed, patience, most
+def add_cgp_arguments(parser, context="rooms", evolve_contexts=DEFAULTS.evolve_contexts):
+    """Add the options of a contextual GP run to an ``argparse`` parser.
 
-
-def _share(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in [0, 1), got {text!r}") from None
-    if not 0.0 <= value < 1.0:
-        raise argparse.ArgumentTypeError(f"expected a number in [0, 1), got {text!r}")
-    return value
-
-
-def add_cgp_arguments(parser, context="rooms", evolve_contexts=False):
-    """Add the options of a contextual GP run to an ``argparse`` parser."""
+    ``context`` and ``evolve_contexts`` are the script's own defaults; the other
+    options' defaults are :class:`~.settings.RunSettings`' (:func:`.settings.option`).
+    """
+    d = DEFAULTS
     parser.add_argument(
         "--context",
-        default=context,
-        choices=("rooms", "stages", "nearest xy", "nearest generic"),
+        **option("context", default=context),
         help="the genes' contexts: one gene per room of the map or per stage of the battle,"
         " or a point each in a measurement space (xy or generic) where the gene with the"
         " nearest point runs"
@@ -309,25 +260,25 @@ def add_cgp_arguments(parser, context="rooms", evolve_contexts=False):
     )
     parser.add_argument(
         "--genes",
-        type=positive_int,
-        default=2,
-        help="first genes of a nearest-contexts individual (default 2)",
+        **option("genes"),
+        help=f"first genes of a nearest-contexts individual (default {d.genes})",
     )
     parser.add_argument(
         "--max-genes",
-        type=positive_int,
-        default=8,
-        help="with --evolve-contexts: the best individual grows genes up to this many (default 8)",
+        **option("max_genes"),
+        help="with --evolve-contexts: the best individual grows genes up to this many"
+        f" (default {d.max_genes})",
     )
     parser.add_argument(
         "--gene-start",
-        choices=("random", "same"),
-        default=CGPConfig.gene_start,
+        **option("gene_start"),
         help="new individuals: a random tree per gene, or one tree copied into every gene"
-        f" (default {CGPConfig.gene_start})",
+        f" (default {d.gene_start})",
     )
     evolve = parser.add_argument(
-        "--evolve-contexts", action=argparse.BooleanOptionalAction, default=evolve_contexts
+        "--evolve-contexts",
+        action=argparse.BooleanOptionalAction,
+        **option("evolve_contexts", default=evolve_contexts),
     )
     # set after the action is made: Python 3.10's BooleanOptionalAction would append
     # its own "(default: False)" to a help given to add_argument
@@ -338,43 +289,39 @@ def add_cgp_arguments(parser, context="rooms", evolve_contexts=False):
     )
     parser.add_argument(
         "--warm-share",
-        type=_share,
-        default=CGPConfig.warm_share,
+        **option("warm_share"),
         metavar="S",
         help="share of the budget spent with genes tied to one tree (plain GP) before they"
-        f" untie (default {CGPConfig.warm_share}; 0: contextual from the start)",
+        f" untie (default {d.warm_share}; 0: contextual from the start)",
     )
     parser.add_argument(
         "--specialize-every",
-        type=non_negative_int,
-        default=25,
+        **option("specialize_every"),
         metavar="G",
         help="with --evolve-contexts: every G generations the best individual tries to grow"
-        " a gene (default 25; 0: never)",
+        f" a gene (default {d.specialize_every}; 0: never)",
     )
     parser.add_argument(
         "--refine-every",
-        type=non_negative_int,
-        default=25,
+        **option("refine_every"),
         metavar="G",
         help="contexts that do not evolve (rooms, stages, or fixed points): every G"
         f" generations each gene of the {CGPConfig.refine_best} best individuals is refined"
-        " by a small GP, the other genes held fixed (default 25; 0: never)",
+        f" by a small GP, the other genes held fixed (default {d.refine_every}; 0: never)",
     )
     parser.add_argument(
         "--specialize-start",
-        choices=("random", "mutants"),
-        default=None,
+        **option("specialize_start"),
         help="specialization's candidates: random trees (the paper) or mutants of the gene"
         f" that holds their context ({_preset_default('specialize_start')})",
     )
+    budget = ",".join(map(str, d.specialize_budget))
     parser.add_argument(
         "--specialize-budget",
-        type=_budget,
-        default=(100, 200, 400),
+        **option("specialize_budget"),
         metavar="FIXED,PATIENCE,MAX",
         help="specialization: generations with fixed contexts, patience, most generations"
-        " (default 100,200,400)",
+        f" (default {budget})",
     )
     return parser
 
@@ -485,57 +432,11 @@ def technique_parser(name, description=None, prog=None):
     return parser
 
 
-def _settings_parser():
+def settings_parser():
+    """An ``argparse`` parser of every option of a run: every field of :class:`RunSettings`."""
     parser = argparse.ArgumentParser(add_help=False)
     add_run_arguments(parser)
     add_cgp_arguments(parser, context=None)  # no context: plain GP
     from soldier_deap.evolution.folders import add_folder_arguments
 
     return add_folder_arguments(parser)
-
-
-# the options of a run, once: RunSettings' fields, and what each value is checked against
-_SETTINGS_ACTIONS = tuple(_settings_parser()._actions)
-
-
-def _settings_fields():
-    fields = []
-    for action in _SETTINGS_ACTIONS:
-        default = action.default
-        if isinstance(default, list):
-            default = tuple(default)
-        fields.append((action.dest, object, dataclasses.field(default=default)))
-    return fields
-
-
-def _check_settings(self):
-    # what argparse checks on the command line: each option's choices and type
-    for action in _SETTINGS_ACTIONS:
-        value = getattr(self, action.dest)
-        if value is None or value == action.default:
-            continue
-        if action.choices is not None and value not in action.choices:
-            known = ", ".join(map(str, action.choices))
-            raise ValueError(f"RunSettings.{action.dest}: {value!r} is not one of {known}")
-        if action.type is not None and not isinstance(value, tuple):
-            try:
-                action.type(str(value))
-            except argparse.ArgumentTypeError as error:
-                raise ValueError(f"RunSettings.{action.dest}: {error}") from None
-
-
-RunSettings = dataclasses.make_dataclass(
-    "RunSettings",
-    _settings_fields(),
-    namespace={"__post_init__": _check_settings, "__module__": __name__},
-)
-RunSettings.__doc__ = """The settings of a run, as a dataclass: what the command line of a run sets.
-
-Its fields are the options of :func:`add_run_arguments` and
-:func:`add_cgp_arguments` (``context=None``: plain GP), under their
-``argparse`` names (``set_name`` for ``--set``), with the same defaults, so
-``run(RunSettings(population=100, generations=20, out="runs/x"))`` is
-``experiments/stack_gp.py --population 100 --generations 20 --out runs/x``.
-Fields left ``None`` come from ``preset``. Each value is checked as the
-command line would check it (``ValueError`` naming the field).
-"""

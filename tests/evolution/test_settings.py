@@ -4,9 +4,13 @@ import dataclasses
 
 import pytest
 
+import soldier_deap
+from soldier_deap.evolution import folders, options
 from soldier_deap.evolution.checkpoint import read_checkpoint
-from soldier_deap.evolution.options import RunSettings, technique_parser
+from soldier_deap.evolution.options import settings_parser, technique_parser
 from soldier_deap.evolution.run import run
+from soldier_deap.evolution.settings import DEFAULTS, RunSettings
+from soldier_deap.evolution.techniques import TECHNIQUES, script_fitness
 
 TINY = dict(population=10, generations=2, battles=8, test_battles=0, validation_battles=0)
 
@@ -20,6 +24,30 @@ def test_the_settings_are_the_options_of_a_run_with_their_defaults():
         if name not in ("context", "evolve_contexts"):  # the technique's own
             assert getattr(defaults, name) == (tuple(value) if isinstance(value, list) else value)
     assert defaults.context is None  # plain GP unless told
+
+
+@pytest.mark.parametrize("name", list(TECHNIQUES))
+def test_every_script_parser_takes_its_defaults_from_the_settings(name):
+    # one place for each default: RunSettings; a script sets only its set, fitness, contexts
+    technique = TECHNIQUES[name]
+    own = {"set_name": technique.set_name, "fitness": script_fitness(technique)}
+    if technique.context is not None:
+        own.update(context=technique.context, evolve_contexts=technique.evolve_contexts)
+    parser = folders.add_folder_arguments(technique_parser(name))
+    for action in parser._actions:
+        if action.dest == "help":
+            continue
+        expected = own.get(action.dest, getattr(DEFAULTS, action.dest))
+        assert action.default == expected, (name, action.dest)
+    assert {a.dest for a in settings_parser()._actions} == {
+        f.name for f in dataclasses.fields(RunSettings)
+    }
+
+
+def test_every_setting_has_a_type_and_a_default():
+    for item in dataclasses.fields(RunSettings):
+        assert item.type not in (object, "object") and item.default is not dataclasses.MISSING
+    assert options.RunSettings is RunSettings and soldier_deap.RunSettings is RunSettings
 
 
 def test_a_run_from_settings_is_the_run_from_the_command_line(tmp_path, capsys):
