@@ -5,14 +5,17 @@ half the ``--minutes`` budget. Run as ``python experiments/base_gp.py`` or
 ``python -m scoop experiments/base_gp.py``.
 """
 
+import dataclasses
 import os
 
 from soldier_deap.argtypes import OneLineParser
 from soldier_deap.cli import report_errors
+from soldier_deap.evolution.checkpoint import read_checkpoint
 from soldier_deap.evolution.folders import add_folder_arguments
 from soldier_deap.evolution.options import add_run_arguments
 from soldier_deap.evolution.parallel import exit_status
 from soldier_deap.evolution.run import run
+from soldier_deap.evolution.settings import RunSettings
 
 
 def main(argv=None):
@@ -29,15 +32,18 @@ def main(argv=None):
 
 
 def _phases(args):
-    out = args.out or os.path.join("runs", f"base_gp-{args.seed}")
-    if args.minutes:
-        args.minutes /= 2
+    settings = RunSettings.from_namespace(args)
+    out = settings.out or os.path.join("runs", f"base_gp-{settings.seed}")
+    if settings.minutes:
+        settings = dataclasses.replace(settings, minutes=settings.minutes / 2)
     for fitness in ("points", "staged"):
-        args.fitness, args.out = fitness, os.path.join(out, fitness)
-        print(f"== base GP, {fitness} fitness -> {args.out}", flush=True)
-        if run(args).get("interrupted"):
+        settings = dataclasses.replace(settings, fitness=fitness, out=os.path.join(out, fitness))
+        print(f"== base GP, {fitness} fitness -> {settings.out}", flush=True)
+        if run(settings).get("interrupted"):
             return 130
-        args.resume = None
+        # the second phase: a new run, with the first's budget (a resumed first phase's too)
+        minutes = read_checkpoint(os.path.join(settings.out, "checkpoint.json"))["meta"]["minutes"]
+        settings = dataclasses.replace(settings, resume=None, minutes=minutes)
     return 0
 
 

@@ -8,6 +8,7 @@ battle indices no run trains on) and ``progress.png`` (fitness and the four
 rates over generations).
 """
 
+import dataclasses
 import functools
 import os
 import signal
@@ -41,47 +42,63 @@ from soldier_deap.evolution.options import (
     technique_parser,
 )
 from soldier_deap.evolution.progress import progress_line, what_next
+from soldier_deap.evolution.settings import RunSettings
 from soldier_deap.evolution.toolbox import make_toolbox
 from soldier_deap.programs.files import format_genes, save_behaviour
 from soldier_deap.rules import DEFAULT_RULES
 from soldier_deap.scores import get_fitness
 
 
-def run(args, out=sys.stdout):
-    """Run the GP described by parsed ``args``; return the result dict (also ``test.json``)."""
-    config = run_config(args)
-    check_run_options(args)
-    arenas = [get_arena(name) for name in map_names(args.map)]
+def as_settings(settings):
+    """A copy of ``settings`` (:class:`RunSettings`, or parsed ``argparse`` options) to run.
+
+    A namespace's attributes that are not settings (a command's own) are left.
+    """
+    if isinstance(settings, RunSettings):
+        return dataclasses.replace(settings)
+    return RunSettings.from_namespace(settings)
+
+
+def run(settings, out=sys.stdout):
+    """Run the GP that ``settings`` describe; return the result dict (also ``test.json``).
+
+    ``settings`` is a :class:`RunSettings` (or the parsed options of a run's
+    command line); the run works on a copy, and leaves it as it was.
+    """
+    settings = as_settings(settings)  # its own copy: resolve_preset and a resume fill it
+    config = run_config(settings)
+    check_run_options(settings)
+    arenas = [get_arena(name) for name in map_names(settings.map)]
     arena = arenas[0]  # the map of the final test
     if isinstance(config, CGPConfig):
-        toolbox = make_cgp_toolbox(config, arenas, DEFAULT_RULES, args.seed)
-        extra_step = functools.partial(cgp_extra_step, out=None if args.quiet else out)
+        toolbox = make_cgp_toolbox(config, arenas, DEFAULT_RULES, settings.seed)
+        extra_step = functools.partial(cgp_extra_step, out=None if settings.quiet else out)
     else:
-        toolbox = make_toolbox(config, arenas, DEFAULT_RULES, args.seed)
+        toolbox = make_toolbox(config, arenas, DEFAULT_RULES, settings.seed)
         extra_step = None
     digest = ",".join(folders.map_digest(a.map) for a in arenas)
-    meta = {**run_meta(args, config), "map_digest": digest}
-    if args.resume:
-        state, old_meta = load_checkpoint(args.resume, toolbox)
-        check_same_run(args.resume, old_meta, meta)
-        if args.minutes is None:  # the budget the run started with
-            args.minutes = old_meta.get("minutes")
+    meta = {**run_meta(settings, config), "map_digest": digest}
+    if settings.resume:
+        state, old_meta = load_checkpoint(settings.resume, toolbox)
+        check_same_run(settings.resume, old_meta, meta)
+        if settings.minutes is None:  # the budget the run started with
+            settings.minutes = old_meta.get("minutes")
     else:
-        state = new_state(toolbox, args.population, args.seed)
-    meta["minutes"] = args.minutes  # the whole run's budget, kept for its resumes
+        state = new_state(toolbox, settings.population, settings.seed)
+    meta["minutes"] = settings.minutes  # the whole run's budget, kept for its resumes
     # Only now, with the checkpoint read and checked, is anything written.
-    home = os.path.dirname(os.path.abspath(args.resume)) if args.resume else None
-    if args.out:
-        folder = args.out
+    home = os.path.dirname(os.path.abspath(settings.resume)) if settings.resume else None
+    if settings.out:
+        folder = settings.out
     elif home:
-        folder = os.path.dirname(args.resume) or "."
+        folder = os.path.dirname(settings.resume) or "."
     else:
-        base = os.path.join("runs", f"{config.set_name}-{config.fitness}-{args.seed}")
+        base = os.path.join("runs", f"{config.set_name}-{config.fitness}-{settings.seed}")
         folder = folders.fresh_folder(base)
     resuming = home is not None and os.path.realpath(folder) == os.path.realpath(home)
-    lock = folders.claim(folder, resuming, overwrite=getattr(args, "overwrite", False))
+    lock = folders.claim(folder, resuming, overwrite=settings.overwrite)
     checkpoint = os.path.join(folder, "checkpoint.json")
-    map_, workers, close = parallel.make_map(args.workers)
+    map_, workers, close = parallel.make_map(settings.workers)
     toolbox.register("map", map_)
     chunks = 1 if workers == 1 else workers * 4
     log_path = os.path.join(folder, "log.jsonl")
@@ -89,36 +106,37 @@ def run(args, out=sys.stdout):
         for entry in logbook_entries(state.logbook):
             log.write(dumps(entry) + "\n")
     # --minutes is the whole run's budget: a resumed run has spent state.elapsed of it
-    deadline = time.monotonic() + 60 * args.minutes - state.elapsed if args.minutes else None
-    pacer = Pacer(getattr(args, "checkpoint_share", 1.0))
+    minutes = settings.minutes
+    deadline = time.monotonic() + 60 * minutes - state.elapsed if minutes else None
+    pacer = Pacer(settings.checkpoint_share)
 
     def on_generation(state, entry):
-        if not args.quiet:
+        if not settings.quiet:
             # the sooner of what the generations and the minutes leave
             spent = state.elapsed / max(1, state.generation)
-            left = [spent * (args.generations - state.generation)]
+            left = [spent * (settings.generations - state.generation)]
             if deadline is not None:
                 left.append(max(0.0, deadline - time.monotonic()))
-            line = progress_line(entry, config.fitness, args.generations, min(left))
+            line = progress_line(entry, config.fitness, settings.generations, min(left))
             print(line, file=out, flush=True)
         with open(log_path, "a", encoding="utf-8") as log:
             log.write(dumps(entry) + "\n")
         now = time.monotonic()
-        if state.generation % args.checkpoint_every == 0 and pacer.due(now):
+        if state.generation % settings.checkpoint_every == 0 and pacer.due(now):
             save_checkpoint(checkpoint, state, meta, wait=False)  # written meanwhile
             # its snapshot, and the previous write (finished: save waited for it)
             pacer.spent(now, time.monotonic() - now + last_write_seconds())
 
     def on_untie(state):
         save_checkpoint(checkpoint, state, meta)
-        if not args.quiet:
+        if not settings.quiet:
             print(f"genes untied at generation {state.generation}", file=out, flush=True)
 
     interrupted = False
-    if not args.quiet and state.generation == 0:
+    if not settings.quiet and state.generation == 0:
         print(
-            f"{folder}: population {args.population}, preset {args.preset}"
-            f" ({config.fitness}, {getattr(args, 'selection', '')}); the first generation"
+            f"{folder}: population {settings.population}, preset {settings.preset}"
+            f" ({config.fitness}, {settings.selection}); the first generation"
             " also compiles the battle engine (numba: up to a minute the first time)",
             file=out,
             flush=True,
@@ -126,12 +144,12 @@ def run(args, out=sys.stdout):
     signalled = []
     previous = _note_interrupts(signalled)
     try:
-        common = dict(elites=args.elites, chunks=chunks, on_generation=on_generation)
+        common = dict(elites=settings.elites, chunks=chunks, on_generation=on_generation)
         if not isinstance(config, CGPConfig) or warm_phase(
-            state, toolbox, args.generations, args.minutes, deadline, on_untie, **common
+            state, toolbox, settings.generations, settings.minutes, deadline, on_untie, **common
         ):
             eaSoldier(
-                state, toolbox, args.generations, deadline=deadline, extra_step=extra_step,
+                state, toolbox, settings.generations, deadline=deadline, extra_step=extra_step,
                 **common,
             )  # fmt: skip
     except KeyboardInterrupt:
@@ -152,10 +170,10 @@ def run(args, out=sys.stdout):
         # a Ctrl-C inside on_generation can come between the logbook and its log line
         write_text(log_path, "".join(dumps(e) + "\n" for e in logbook_entries(state.logbook)))
         print(f"interrupted: the run is saved in {checkpoint}; continue with --resume", file=out)
-    result = finish(state, toolbox, arena, args, folder, out, interrupted)
+    result = finish(state, toolbox, arena, settings, folder, out, interrupted)
     folders.release(lock)
     result["interrupted"] = interrupted
-    if not args.quiet and not interrupted and "best_file" in result:
+    if not settings.quiet and not interrupted and "best_file" in result:
         print(what_next(result, folder), file=out, flush=True)
     return result
 
@@ -178,25 +196,25 @@ def _note_interrupts(signalled):
         return None
 
 
-def finish(state, toolbox, arena, args, folder, out, interrupted=False):
+def finish(state, toolbox, arena, settings, folder, out, interrupted=False):
     """Save the best program, test it, plot the run; return the result dict."""
     result = {"folder": folder, "generations": state.generation, "elapsed": state.elapsed}
     if not len(state.hall_of_fame):
         return result
     best = state.hall_of_fame[0]
-    comments = [f"best of {state.generation} generations, seed {args.seed}, map {args.map}"]
-    if args.validation_battles:
+    comments = [f"best of {state.generation} generations, seed {settings.seed}, map {settings.map}"]
+    if settings.validation_battles:
         candidates = list(state.hall_of_fame)
         polished = state.extra.get("polished")
         if polished is not None and polished not in {str(c) for c in candidates}:
             candidates.append(polished_individual(polished, toolbox))  # the last polish's
-        index, tallies = choose_champion(candidates, toolbox.spec, args.validation_battles)
+        index, tallies = choose_champion(candidates, toolbox.spec, settings.validation_battles)
         best = candidates[index]
         if not best.fitness.valid:  # the polished program: its validation fitness
             best.fitness.values = get_fitness(toolbox.config.fitness).values(tallies[index])
         by = toolbox.spec.fitness  # the run's fitness, not success: the two can disagree
         result["validation"] = {
-            "battles": args.validation_battles,
+            "battles": settings.validation_battles,
             "by": f"{by} fitness",
             "chosen": index,
             "success": [t.wins / t.n for t in tallies],
@@ -208,7 +226,7 @@ def finish(state, toolbox, arena, args, folder, out, interrupted=False):
         )
         comments.append(
             f"champion: {which}, best of {len(candidates)} by {by} fitness (not success)"
-            f" on {args.validation_battles} validation battles"
+            f" on {settings.validation_battles} validation battles"
         )
     best_path = os.path.join(folder, "best.txt")
     behaviour, selector, text = [best], None, None
@@ -219,13 +237,13 @@ def finish(state, toolbox, arena, args, folder, out, interrupted=False):
         behaviour, selector = [g.tree for g in best], spec.selector(best, arena, DEFAULT_RULES)
     save_behaviour(best_path, best, toolbox.config.set_name, comments, text=text)
     result.update(best=describe(best)[0], best_file=best_path, fitness=list(best.fitness.values))
-    if args.test_battles and not interrupted:
+    if settings.test_battles and not interrupted:
         from soldier_deap.engine.play import tally
         from soldier_deap.rng import TEST_FIRST_BATTLE
 
         started = time.monotonic()
         t = tally(
-            behaviour, arena, DEFAULT_RULES, args.test_seed, args.test_battles,
+            behaviour, arena, DEFAULT_RULES, settings.test_seed, settings.test_battles,
             pset=toolbox.pset, selector=selector, first_battle=TEST_FIRST_BATTLE,
         )  # fmt: skip
         result["test"] = scores.summary(t)

@@ -69,3 +69,24 @@ def test_a_run_from_settings_is_the_run_from_the_command_line(tmp_path, capsys):
 def test_a_bad_setting_is_refused_naming_the_field(field, value, message):
     with pytest.raises(ValueError, match=message):
         RunSettings(**{field: value})
+
+
+def test_a_run_leaves_its_settings_as_they_were(tmp_path):
+    # run fills the preset's settings and a resume's budget into its own copy
+    settings = RunSettings(**TINY, out=str(tmp_path / "a"), quiet=True, checkpoint_share=1.0)
+    before = dataclasses.replace(settings)
+    run(settings)
+    assert settings == before and settings.population == 10 and settings.selection is None
+    resumed = dataclasses.replace(
+        settings, generations=3, resume=str(tmp_path / "a/checkpoint.json")
+    )
+    before = dataclasses.replace(resumed)
+    run(resumed)
+    assert resumed == before and resumed.minutes is None
+    # parsed options: the same, and the namespace is not changed either
+    args = technique_parser("stack").parse_args(["--population=10", "--generations=1",
+                                                 "--battles=8", "--test-battles=0",
+                                                 f"--out={tmp_path / 'b'}", "--quiet"])  # fmt: skip
+    parsed = vars(args).copy()
+    run(args)
+    assert vars(args) == parsed
