@@ -4,8 +4,9 @@ Runs plain GP (points, then staged fitness), stack GP, typed GP and the four
 contextual GPs (rooms, stages, automatic xy, automatic generic) ``--runs``
 times each, with seeds derived from ``--seed``, the technique and the run
 (``soldier_deap.reproduce.techniques.SEED_RULE``), each under the same budget. Each run is
-one call of ``soldier_deap.evolution.run.run`` with the options of the
-technique's experiment script, into ``OUT/TECHNIQUE/run-R``; its champion is
+one call of ``soldier_deap.evolution.run.run`` with the settings of the
+technique's experiment script (``soldier_deap.evolution.techniques.settings_for``),
+into ``OUT/TECHNIQUE/run-R``; its champion is
 then tested on every other map of ``--maps`` (the training map's test is the
 run's own ``test.json``). Then ``docs/results.md`` and its figures are written
 from the run folders (``--report-only`` only does that).
@@ -44,9 +45,10 @@ from soldier_deap.atomic import write_json
 from soldier_deap.cli import DEFAULT_TEST_BATTLES
 from soldier_deap.evolution import parallel
 from soldier_deap.evolution.checkpoint import CheckpointError, read_checkpoint
-from soldier_deap.evolution.options import technique_parser
+from soldier_deap.evolution.options import command_line
 from soldier_deap.evolution.presets import PRESETS
 from soldier_deap.evolution.run import run
+from soldier_deap.evolution.techniques import settings_for
 from soldier_deap.reproduce import techniques
 from soldier_deap.reproduce.maps import test_on_maps
 from soldier_deap.reproduce.report import write_report
@@ -150,11 +152,6 @@ def check_presets(args):
                 )
 
 
-def technique_args(name, argv):
-    """Parse ``argv`` the way technique ``name``'s experiment script would."""
-    return technique_parser(name, prog=TECHNIQUES[name].script).parse_args(argv)
-
-
 def _git(*command):
     try:
         done = subprocess.run(["git", *command], cwd=ROOT, capture_output=True, text=True,
@@ -178,17 +175,17 @@ def machine(args):
     }
 
 
-def budget_argv(args, checkpoint):
-    """Return the budget options of a run, with ``--resume`` if there is a checkpoint."""
+def run_budget(args, checkpoint):
+    """Return the budget settings of a run, with ``resume`` if there is a checkpoint."""
     minutes, generations = args.minutes, args.generations
     if checkpoint:
         data = read_checkpoint(checkpoint)
         if minutes and minutes - data["elapsed"] / 60 <= 0:  # its time is spent: test it
-            return ["--generations", str(max(1, data["generation"])), "--resume", checkpoint]
-    # --minutes is the whole run's budget: a resumed run counts the time it has spent
-    argv = ["--minutes", f"{minutes:.6g}"] if minutes else []
-    argv += ["--generations", str(generations)] if generations else []
-    return argv + (["--resume", checkpoint] if checkpoint else [])
+            return {"generations": max(1, data["generation"]), "resume": checkpoint}
+    # minutes is the whole run's budget: a resumed run counts the time it has spent
+    budget = {"minutes": minutes} if minutes else {}
+    budget.update({"generations": generations} if generations else {})
+    return {**budget, **({"resume": checkpoint} if checkpoint else {})}
 
 
 def test_done(folder, args):
@@ -214,13 +211,13 @@ def ensure_run(name, number, args, command):
         os.makedirs(folder, exist_ok=True)
         checkpoint = os.path.join(folder, "checkpoint.json")
         checkpoint = checkpoint if os.path.exists(checkpoint) else None
-        argv = ["--preset", args.preset,
-                "--population", str(args.population), "--battles", str(args.battles),
-                "--seed", str(seed), "--map", args.map, "--out", folder,
-                "--test-battles", str(args.test_battles), "--test-seed", str(args.test_seed),
-                "--workers", str(args.workers),
-                *(["--quiet"] if args.quiet else []), *budget_argv(args, checkpoint)]  # fmt: skip
-        session = {"start": techniques.now(), "argv": argv, "command": command,
+        fields = dict(preset=args.preset, population=args.population, battles=args.battles,
+                      seed=seed, map=args.map, out=folder, test_battles=args.test_battles,
+                      test_seed=args.test_seed, workers=args.workers, quiet=args.quiet,
+                      **run_budget(args, checkpoint))  # fmt: skip
+        settings = settings_for(name, **fields)
+        # the record keeps the run as the options of the technique's script
+        session = {"start": techniques.now(), "argv": command_line(fields), "command": command,
                    "resumed": bool(checkpoint), "machine": machine(args)}  # fmt: skip
         record.update(seed=seed, map=args.map, budget=budget)
         record["sessions"].append(session)
@@ -229,7 +226,7 @@ def ensure_run(name, number, args, command):
               + f" -> {folder}", flush=True)  # fmt: skip
         started = time.monotonic()
         try:
-            result = run(technique_args(name, argv))
+            result = run(settings)
         finally:
             session.update(end=techniques.now(), wall_seconds=time.monotonic() - started)
             write_json(paper_path, record)

@@ -26,8 +26,9 @@ from soldier_deap.argtypes import non_negative_int, positive_int, positive_minut
 from soldier_deap.atomic import write_json
 from soldier_deap.evolution import parallel
 from soldier_deap.evolution.checkpoint import CheckpointError
-from soldier_deap.evolution.options import add_cgp_arguments, add_run_arguments
+from soldier_deap.evolution.options import command_line, given_options
 from soldier_deap.evolution.run import run
+from soldier_deap.evolution.settings import RunSettings
 from soldier_deap.reproduce import study, techniques
 from soldier_deap.reproduce.maps import FILE, test_on_maps
 
@@ -84,26 +85,26 @@ def parse_args(argv=None):
     return args
 
 
-def run_args(name, seed, args, checkpoint):
-    """The parsed options of configuration ``name``'s run with ``seed``."""
+def run_settings(name, seed, args, checkpoint):
+    """The settings of configuration ``name``'s run with ``seed``, and its command line.
+
+    The command line (``experiments/stack_gp.py``'s options) is what the
+    run's ``study.json`` keeps of it.
+    """
     folder = study.run_folder(args.out, name, seed)
-    # the configuration's options come last, so a configuration may train on its own maps
-    argv = ["--set", args.set_name, *(["--population", str(args.population)]
-                                      if args.population else []),
-            "--generations", str(args.generations), "--seed", str(seed), "--map", args.map,
-            "--out", folder, "--test-battles", str(args.test_battles),
-            "--workers", str(args.workers), *(["--quiet"] if args.quiet else []),
-            *study.CONFIGS[name][1]]  # fmt: skip
-    if args.battles:
-        argv += ["--battles", str(args.battles)]
+    fields = dict(set_name=args.set_name, population=args.population,
+                  generations=args.generations, seed=seed, map=args.map, out=folder,
+                  test_battles=args.test_battles, workers=args.workers,
+                  quiet=args.quiet)  # fmt: skip
+    # the configuration's options come next, so a configuration may train on its own maps
+    options = study.CONFIGS[name][1]
+    budget = {"battles": args.battles} if args.battles else {}
     if args.minutes:  # the whole run's budget: a resumed run counts what it has spent
-        argv += ["--minutes", f"{args.minutes:.6g}"]
+        budget["minutes"] = args.minutes
     if checkpoint:
-        argv += ["--resume", checkpoint]
-    parser = argparse.ArgumentParser(prog="stack_gp.py")
-    add_run_arguments(parser)
-    add_cgp_arguments(parser, context=None)  # plain GP unless the configuration names one
-    return parser.parse_args(argv), argv
+        budget["resume"] = checkpoint
+    settings = RunSettings(**{**fields, **given_options(options), **budget})
+    return settings, [*command_line(fields), *options, *command_line(budget)]
 
 
 def ensure_run(name, seed, args, command):
@@ -115,7 +116,7 @@ def ensure_run(name, seed, args, command):
     os.makedirs(folder, exist_ok=True)
     checkpoint = os.path.join(folder, "checkpoint.json")
     checkpoint = checkpoint if os.path.exists(checkpoint) else None
-    run_options, argv = run_args(name, seed, args, checkpoint)
+    settings, argv = run_settings(name, seed, args, checkpoint)
     record_path = os.path.join(folder, "study.json")
     record = techniques.read_json(record_path) or {"config": name, "seed": seed, "sessions": []}
     record["options"] = study.CONFIGS[name][1]
@@ -128,7 +129,7 @@ def ensure_run(name, seed, args, command):
           flush=True)  # fmt: skip
     started = time.monotonic()
     try:
-        result = run(run_options)
+        result = run(settings)
     finally:
         session.update(end=techniques.now(), wall_seconds=time.monotonic() - started)
         write_json(record_path, record)

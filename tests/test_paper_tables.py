@@ -160,22 +160,27 @@ def test_a_second_invocation_runs_nothing_and_an_unfinished_run_resumes(pipeline
     assert json.loads((folder / "test.json").read_text())["test"]["n"] == 1000
 
 
-def test_each_technique_parses_as_its_experiment_script():
-    from soldier_deap.evolution.options import resolve_preset
+def test_each_technique_runs_the_settings_of_its_experiment_script():
+    from soldier_deap.evolution.options import command_line, resolve_preset, technique_parser
     from soldier_deap.evolution.presets import PRESETS
+    from soldier_deap.evolution.run import as_settings
+    from soldier_deap.evolution.techniques import settings_for
 
     for name, technique in TECHNIQUES.items():
-        args = resolve_preset(
-            paper_tables.technique_args(name, ["--seed", "5", "--preset", "paper"])
-        )
+        args = resolve_preset(settings_for(name, seed=5, preset="paper"))
         assert (args.set_name, args.fitness) == (technique.set_name, technique.fitness)
         # under another preset a staged technique takes that preset's fitness
-        args = resolve_preset(paper_tables.technique_args(name, ["--preset", "strong"]))
+        args = resolve_preset(settings_for(name, preset="strong"))
         strong = PRESETS["strong"]["fitness"]
         assert args.fitness == (strong if technique.fitness == "staged" else technique.fitness)
-        assert getattr(args, "context", None) == technique.context
+        assert args.context == technique.context
         if technique.context:
             assert args.evolve_contexts == technique.evolve_contexts
+        # the command line a record keeps is the same run for the technique's script
+        fields = dict(preset="paper", population=10, seed=5, out="x", minutes=1 / 3, quiet=True,
+                      resume="x/checkpoint.json")  # fmt: skip
+        parsed = technique_parser(name).parse_args(command_line(fields))
+        assert as_settings(parsed) == settings_for(name, **fields)
     seeds = {techniques.run_seed(b, n, r) for b in (0, 1) for n in TECHNIQUES for r in (1, 99)}
     assert len(seeds) == 2 * len(TECHNIQUES) * 2
 
@@ -190,15 +195,22 @@ def test_the_default_budget():
 
 def test_a_resumed_run_keeps_its_whole_budget_of_minutes(monkeypatch):
     # --minutes is a run's whole budget; the run counts the time its checkpoint has spent
+    from soldier_deap.evolution.options import command_line
+
+    def budget_argv(args, checkpoint):  # as a run's record keeps it
+        return command_line(paper_tables.run_budget(args, checkpoint))
+
     args = paper_tables.parse_args([])
-    assert paper_tables.budget_argv(args, None) == ["--minutes", "4"]
+    assert paper_tables.run_budget(args, None) == {"minutes": 4.0}
+    assert budget_argv(args, None) == ["--minutes", "4"]
     monkeypatch.setattr(paper_tables, "read_checkpoint", lambda path: state)
     state = {"generation": 7, "elapsed": 60.0}
-    assert paper_tables.budget_argv(args, "c.json") == ["--minutes", "4", "--resume", "c.json"]
+    assert budget_argv(args, "c.json") == ["--minutes", "4", "--resume", "c.json"]
     state = {"generation": 7, "elapsed": 300.0}  # spent: no new generation, only the tests
-    assert paper_tables.budget_argv(args, "c.json") == ["--generations", "7", "--resume", "c.json"]
+    assert paper_tables.run_budget(args, "c.json") == {"generations": 7, "resume": "c.json"}
+    assert budget_argv(args, "c.json") == ["--generations", "7", "--resume", "c.json"]
     both = paper_tables.parse_args(["--minutes", "10", "--generations", "50"])
-    assert paper_tables.budget_argv(both, "c.json") == [
+    assert budget_argv(both, "c.json") == [
         "--minutes", "10", "--generations", "50", "--resume", "c.json",
     ]  # fmt: skip
 

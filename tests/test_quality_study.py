@@ -1,5 +1,6 @@
 """The quality study harness: runs, resumes, and a report that agrees with its runs."""
 
+import argparse
 import json
 
 import numpy as np
@@ -77,12 +78,30 @@ def test_the_study_runs_resumes_and_reports_its_own_runs(tmp_path, capsys):
 
 
 def test_contextual_configurations_run_as_the_technique_scripts_do(tmp_path):
-    # a study's contextual run parses to the settings of its technique's own script
+    # a study's contextual run has the settings of its technique's own script
     from soldier_deap.evolution.options import technique_parser
+    from soldier_deap.evolution.run import as_settings
 
     args = quality.parse_args(["--out", str(tmp_path), "--seeds", "7"])
     for name in ("cgp-rooms", "cgp-stages", "cgp-auto-xy", "cgp-auto-generic"):
-        options, argv = quality.run_args(name, 7, args, None)
+        settings, argv = quality.run_settings(name, 7, args, None)
         script = technique_parser(name).parse_args(argv)
-        assert vars(options) == vars(script), name
-        assert options.context == study.CONFIGS[name][1][3]
+        assert settings == as_settings(script), name
+        assert settings.context == study.CONFIGS[name][1][3]
+
+
+def test_a_runs_command_line_is_its_settings(tmp_path):
+    # study.json keeps a run's command line: the study's options, the configuration's, the budget
+    from soldier_deap.evolution.options import add_cgp_arguments, add_run_arguments
+    from soldier_deap.evolution.run import as_settings
+
+    parser = add_cgp_arguments(add_run_arguments(argparse.ArgumentParser()), context=None)
+    argv = ["--out", str(tmp_path), "--seeds", "7", "--set", "typed", "--population", "30"]
+    args = quality.parse_args([*argv, "--minutes", "2.5", "--battles", "9", "--quiet"])
+    for name in ("paper", "strong-40", "strong-2000", "strong-3maps", "strong-typed"):
+        settings, argv = quality.run_settings(name, 7, args, "c.json")
+        assert settings == as_settings(parser.parse_args(argv)), name
+        assert argv[-6:] == ["--battles", "9", "--minutes", "2.5", "--resume", "c.json"]
+    assert quality.run_settings("strong-40", 7, args, None)[0].battles == 9  # the study's wins
+    assert quality.run_settings("strong-2000", 7, args, None)[0].population == 2000
+    assert quality.run_settings("strong-3maps", 7, args, None)[0].map == "paper,bunker,corridors"

@@ -13,7 +13,7 @@ import argparse
 from soldier_deap.evolution import presets
 from soldier_deap.evolution.cgp import CGPConfig
 from soldier_deap.evolution.settings import DEFAULTS, RunSettings, option  # noqa: F401 - its home
-from soldier_deap.evolution.techniques import TECHNIQUES, script_fitness
+from soldier_deap.evolution.techniques import TECHNIQUES, script_settings
 from soldier_deap.evolution.toolbox import GPConfig
 from soldier_deap.rules import DEFAULT_RULES
 
@@ -423,12 +423,13 @@ def technique_parser(name, description=None, prog=None):
     if name not in TECHNIQUES:
         raise ValueError(f"unknown technique {name!r}; known: {', '.join(TECHNIQUES)}")
     technique = TECHNIQUES[name]
+    own = script_settings(technique)
     parser = argparse.ArgumentParser(
         prog=prog, description=description or f"Evolve a soldier: {technique.label}."
     )
-    add_run_arguments(parser, technique.set_name, script_fitness(technique))
+    add_run_arguments(parser, own["set_name"], own["fitness"])
     if technique.context is not None:
-        add_cgp_arguments(parser, technique.context, technique.evolve_contexts)
+        add_cgp_arguments(parser, own["context"], own["evolve_contexts"])
     return parser
 
 
@@ -440,3 +441,54 @@ def settings_parser():
     from soldier_deap.evolution.folders import add_folder_arguments
 
     return add_folder_arguments(parser)
+
+
+def _text(value):
+    # an option's value as the command line writes it, read back to the same value
+    if isinstance(value, tuple):
+        return ",".join(map(str, value))
+    if isinstance(value, float):
+        short = f"{value:g}"
+        return short if float(short) == value else repr(value)
+    return str(value)
+
+
+def command_line(fields):
+    """The options that set ``fields`` (:class:`RunSettings` field -> value), in their order.
+
+    What a record keeps of a run made from settings: a script's parser reads
+    them back to the same values (``quiet=False`` and ``None``, the preset's,
+    give no option). ``command_line({"seed": 3, "minutes": 4.0, "quiet": True})``
+    is ``["--seed", "3", "--minutes", "4", "--quiet"]``.
+    """
+    actions = {action.dest: action for action in settings_parser()._actions}
+    argv = []
+    for name, value in fields.items():
+        if name not in actions:
+            raise ValueError(f"{name!r} is not a setting of a run")
+        action = actions[name]
+        flag = action.option_strings[0]
+        if isinstance(action, argparse.BooleanOptionalAction):
+            argv.append(flag if value else action.option_strings[1])
+        elif action.nargs == 0:  # --quiet, --overwrite
+            argv += [flag] if value else []
+        elif value is not None:
+            argv += [flag, _text(value)]
+    return argv
+
+
+def given_options(argv):
+    """The settings that the options ``argv`` give (field -> value), and only those.
+
+    The options are checked as the command line checks them (``ValueError``
+    with argparse's message).
+    """
+    parser = settings_parser()
+    for action in parser._actions:
+        action.default = argparse.SUPPRESS  # an option not given sets nothing
+
+    def error(message):
+        raise ValueError(f"options {' '.join(argv)!r}: {message}")
+
+    parser.error = error
+    return vars(parser.parse_args(argv))

@@ -1,10 +1,11 @@
 """The techniques of the paper, one table: what each runs, and what the paper reports.
 
 Every experiment script (``experiments/stack_gp.py``, ``cgp_spatial.py``, ...)
-is :func:`soldier_deap.evolution.run.main` with one technique's name, and
-``experiments/paper_tables.py`` builds each technique's command line from the
-same entry (:func:`soldier_deap.evolution.options.technique_parser`), so a
-script and the study cannot disagree on a technique's set or contexts.
+is :func:`soldier_deap.evolution.run.main` with one technique's name (its
+parser: :func:`soldier_deap.evolution.options.technique_parser`), and
+``experiments/paper_tables.py`` builds each technique's settings from the same
+entry (:func:`settings_for`), so a script and the study cannot disagree on a
+technique's set or contexts.
 """
 
 from typing import NamedTuple
@@ -67,3 +68,28 @@ def script_fitness(technique):
     ``staged``, or ``staged-wins``); plain GP's points phase keeps ``points``.
     """
     return None if technique.fitness == "staged" else technique.fitness
+
+
+def script_settings(technique):
+    """What a technique's script sets of :class:`~.settings.RunSettings`: set, fitness, contexts.
+
+    The other settings are at their defaults (a technique without contexts
+    leaves ``context`` at ``None``: plain GP).
+    """
+    fields = {"set_name": technique.set_name, "fitness": script_fitness(technique)}
+    if technique.context is not None:
+        fields.update(context=technique.context, evolve_contexts=technique.evolve_contexts)
+    return fields
+
+
+def settings_for(name, **overrides):
+    """The :class:`~.settings.RunSettings` of technique ``name``'s script, with ``overrides``.
+
+    ``settings_for("cgp-rooms", seed=3)`` is what ``experiments/cgp_spatial.py
+    --seed 3`` runs.
+    """
+    if name not in TECHNIQUES:
+        raise ValueError(f"unknown technique {name!r}; known: {', '.join(TECHNIQUES)}")
+    from soldier_deap.evolution.settings import RunSettings  # the table itself stays light
+
+    return RunSettings(**{**script_settings(TECHNIQUES[name]), **overrides})
