@@ -16,18 +16,24 @@ from soldier_deap.evolution.options import add_run_arguments
 from soldier_deap.evolution.parallel import exit_status
 from soldier_deap.evolution.run import run
 from soldier_deap.evolution.settings import RunSettings
+from soldier_deap.evolution.techniques import TECHNIQUES, script_settings
+
+PHASES = ("plain-points", "plain-staged")
+"""The two phases' techniques (:data:`TECHNIQUES`): their set and fitnesses."""
 
 
 def main(argv=None):
     parser = OneLineParser(description=__doc__)
-    add_folder_arguments(add_run_arguments(parser, set_name="plain", fitness="points"))
+    own = script_settings(TECHNIQUES[PHASES[0]])
+    add_folder_arguments(add_run_arguments(parser, own["set_name"], own["fitness"]))
+    first, second = (TECHNIQUES[name].fitness for name in PHASES)
     for action in parser._actions:  # what the phases do with these two options
         if action.dest == "fitness":
             action.help = "not used: by default and whatever is given, the first phase"
-            action.help += " uses points, the second staged"
+            action.help += f" uses {first}, the second {second}"
         elif action.dest == "out":
-            action.help = "output folder of the two phases, OUT/points and OUT/staged (default"
-            action.help += " runs/base_gp-SEED)"
+            action.help = f"output folder of the two phases, OUT/{first} and OUT/{second}"
+            action.help += " (default runs/base_gp-SEED)"
     return report_errors(lambda: _phases(parser.parse_args(argv)), parser.prog)
 
 
@@ -36,7 +42,8 @@ def _phases(args):
     out = settings.out or os.path.join("runs", f"base_gp-{settings.seed}")
     if settings.minutes:
         settings = dataclasses.replace(settings, minutes=settings.minutes / 2)
-    for fitness in ("points", "staged"):
+    for name in PHASES:
+        fitness = TECHNIQUES[name].fitness
         settings = dataclasses.replace(settings, fitness=fitness, out=os.path.join(out, fitness))
         print(f"== base GP, {fitness} fitness -> {settings.out}", flush=True)
         if run(settings).get("interrupted"):
