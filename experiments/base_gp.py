@@ -46,7 +46,7 @@ def _phases(args):
         fitness = TECHNIQUES[name].fitness
         settings = dataclasses.replace(settings, fitness=fitness, out=os.path.join(out, fitness))
         print(f"== base GP, {fitness} fitness -> {settings.out}", flush=True)
-        if run(settings).get("interrupted"):
+        if run(settings).interrupted:
             return 130
         # the second phase: a new run, with the first's budget (a resumed first phase's too)
         minutes = read_checkpoint(os.path.join(settings.out, "checkpoint.json"))["meta"]["minutes"]

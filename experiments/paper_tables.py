@@ -230,7 +230,7 @@ def ensure_run(name, number, args, command):
         finally:
             session.update(end=techniques.now(), wall_seconds=time.monotonic() - started)
             write_json(paper_path, record)
-        if "test" not in result:  # run.py caught a Ctrl-C and saved the checkpoint
+        if result.test is None:  # run.py caught a Ctrl-C and saved the checkpoint
             raise KeyboardInterrupt
         evolved = True
     elif record.get("budget") != budget:

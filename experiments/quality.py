@@ -133,7 +133,7 @@ def ensure_run(name, seed, args, command):
     finally:
         session.update(end=techniques.now(), wall_seconds=time.monotonic() - started)
         write_json(record_path, record)
-    if "test" not in result:  # run.py caught a Ctrl-C and saved the checkpoint
+    if result.test is None:  # run.py caught a Ctrl-C and saved the checkpoint
         raise KeyboardInterrupt
     return True
 

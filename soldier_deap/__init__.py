@@ -44,6 +44,7 @@ _EXPORTS = {
     "EvalSpec": "soldier_deap.evolution.evaluate",
     "RunSettings": "soldier_deap.evolution.settings",
     "run": "soldier_deap.evolution.run",
+    "RunResult": "soldier_deap.evolution.run",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -72,8 +72,8 @@ def _cmd_evolve(args):
     from soldier_deap.evolution.run import run
 
     result = run(args)
-    print(f"best program saved in {result.get('best_file')}; run folder {result['folder']}")
-    return 130 if result.get("interrupted") else 0
+    print(f"best program saved in {result.best_file}; run folder {result.folder}")
+    return 130 if result.interrupted else 0
 
 
 def _cmd_show(args):

@@ -14,6 +14,7 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Mapping
 
 from soldier_deap import scores
 from soldier_deap.arena import get_arena
@@ -49,6 +50,54 @@ from soldier_deap.rules import DEFAULT_RULES
 from soldier_deap.scores import get_fitness
 
 
+@dataclasses.dataclass
+class RunResult(Mapping):
+    """What a run returns: where its files are, its best program and that program's test.
+
+    :meth:`to_dict` is ``test.json``. It reads as that dict too (with
+    ``interrupted``), so ``result["test"]["success"]["rate"]`` and
+    ``result.get("interrupted")`` work as on the dict that runs returned before.
+    """
+
+    folder: str
+    """The run folder."""
+    generations: int
+    """Generations evolved (a resumed run's included)."""
+    elapsed: float
+    """Seconds of evolution (a resumed run's included)."""
+    validation: dict | None = None
+    """How the champion was chosen on validation battles (None: the hall of fame's top)."""
+    best: str | None = None
+    """The champion's program (None: no generation was evaluated)."""
+    best_file: str | None = None
+    """Its behaviour file, ``best.txt``."""
+    fitness: list | None = None
+    """Its fitness values."""
+    test: dict | None = None
+    """Its final test (:func:`soldier_deap.scores.summary`; None: no test)."""
+    test_seconds: float | None = None
+    """How long the test took."""
+    interrupted: bool = False
+    """Whether a Ctrl-C stopped the run (its checkpoint is kept: resume it)."""
+
+    def to_dict(self):
+        """The content of ``test.json``: the fields that are set, but ``interrupted``."""
+        values = ((f.name, getattr(self, f.name)) for f in dataclasses.fields(self))
+        return {k: v for k, v in values if v is not None and k != "interrupted"}
+
+    def _mapping(self):
+        return {**self.to_dict(), "interrupted": self.interrupted}
+
+    def __getitem__(self, key):
+        return self._mapping()[key]
+
+    def __iter__(self):
+        return iter(self._mapping())
+
+    def __len__(self):
+        return len(self._mapping())
+
+
 def as_settings(settings):
     """A copy of ``settings`` (:class:`RunSettings`, or parsed ``argparse`` options) to run.
 
@@ -60,7 +109,7 @@ def as_settings(settings):
 
 
 def run(settings, out=sys.stdout):
-    """Run the GP that ``settings`` describe; return the result dict (also ``test.json``).
+    """Run the GP that ``settings`` describe; return its :class:`RunResult` (``test.json``).
 
     ``settings`` is a :class:`RunSettings` (or the parsed options of a run's
     command line); the run works on a copy, and leaves it as it was.
@@ -170,10 +219,10 @@ def run(settings, out=sys.stdout):
         # a Ctrl-C inside on_generation can come between the logbook and its log line
         write_text(log_path, "".join(dumps(e) + "\n" for e in logbook_entries(state.logbook)))
         print(f"interrupted: the run is saved in {checkpoint}; continue with --resume", file=out)
-    result = finish(state, toolbox, arena, settings, folder, out, interrupted)
+    result = RunResult(**finish(state, toolbox, arena, settings, folder, out, interrupted))
     folders.release(lock)
-    result["interrupted"] = interrupted
-    if not settings.quiet and not interrupted and "best_file" in result:
+    result.interrupted = interrupted
+    if not settings.quiet and not interrupted and result.best_file is not None:
         print(what_next(result, folder), file=out, flush=True)
     return result
 
@@ -197,7 +246,7 @@ def _note_interrupts(signalled):
 
 
 def finish(state, toolbox, arena, settings, folder, out, interrupted=False):
-    """Save the best program, test it, plot the run; return the result dict."""
+    """Save the best program, test it, plot the run; return the dict of ``test.json``."""
     result = {"folder": folder, "generations": state.generation, "elapsed": state.elapsed}
     if not len(state.hall_of_fame):
         return result
@@ -268,6 +317,6 @@ def main(argv=None, technique="stack", description=None):
 
     def session():
         args = parser.parse_args(argv)
-        return 130 if run(args).get("interrupted") else 0
+        return 130 if run(args).interrupted else 0
 
     return report_errors(session, parser.prog)

@@ -90,3 +90,23 @@ def test_a_run_leaves_its_settings_as_they_were(tmp_path):
     parsed = vars(args).copy()
     run(args)
     assert vars(args) == parsed
+
+
+def test_a_run_returns_a_result_whose_dict_is_its_test_json(tmp_path):
+    import json
+
+    from soldier_deap.evolution.run import RunResult
+
+    settings = RunSettings(**{**TINY, "test_battles": 100, "validation_battles": 20})
+    result = run(dataclasses.replace(settings, out=str(tmp_path / "a"), quiet=True))
+    assert isinstance(result, RunResult) and not result.interrupted
+    assert result.to_dict() == json.loads((tmp_path / "a" / "test.json").read_text())
+    assert list(result.to_dict()) == list(json.loads((tmp_path / "a" / "test.json").read_text()))
+    assert result.test["n"] == 100 and result.validation["battles"] == 20
+    # it reads as the dict runs returned before: test.json's keys and "interrupted"
+    assert result["test"] == result.test and result.get("interrupted") is False
+    assert "test" in result and "nothing" not in result and result.get("nothing") is None
+    assert dict(result) == {**result.to_dict(), "interrupted": False}
+    no_test = run(dataclasses.replace(settings, out=str(tmp_path / "b"), quiet=True,
+                                      test_battles=0, validation_battles=0))  # fmt: skip
+    assert no_test.test is None and "test" not in no_test and "validation" not in no_test
