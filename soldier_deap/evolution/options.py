@@ -1,11 +1,14 @@
 """The options of a GP run: ``argparse`` in, the run's configuration out.
 
 :func:`add_run_arguments` and :func:`add_cgp_arguments` define the command
-line of ``soldier-deap evolve`` and ``experiments/*.py``; :func:`resolve_preset`
-fills what the command line left open from ``--preset``; :func:`run_config`
-turns the parsed options into a :class:`~.toolbox.GPConfig` or
+line of ``soldier-deap evolve`` and ``experiments/*.py``, each option's
+default, type and choices those of a :class:`~.settings.RunSettings` field;
+:func:`resolve_preset` fills what the command line left open from ``--preset``;
+:func:`run_config` turns the settings into a :class:`~.toolbox.GPConfig` or
 :class:`~.cgp.CGPConfig`, and :func:`run_meta` into the description a
-checkpoint keeps (a resume must match it).
+checkpoint keeps (a resume must match it). :func:`command_line` writes
+settings as the options that give them (what a study's record keeps), and
+:func:`given_options` reads the settings that some options give.
 """
 
 import argparse
