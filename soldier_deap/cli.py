@@ -22,7 +22,6 @@ from soldier_deap.argtypes import (
 )
 from soldier_deap.argtypes import seed as seed_type
 from soldier_deap.atomic import dumps, from_strict_json, os_error_message, read_input
-from soldier_deap.evolution.parallel import WorkerLost
 from soldier_deap.programs.files import (
     BehaviourFileError,
     behaviour_text,
@@ -450,8 +449,7 @@ USER_ERRORS = (MapError, ProgramSyntaxError, BehaviourFileError, ValueError, OSE
 def report_errors(call, prog="soldier-deap"):
     """Return ``call()``'s exit status, or report a user's error in one line on stderr.
 
-    1 for SCOOP workers lost (:class:`~.parallel.WorkerLost`), 2 for bad input
-    (a file, a value, an option: the message names it; also
+    2 for bad input (a file, a value, an option: the message names it; also
     ``argparse``'s usage errors, whose ``SystemExit`` is turned into a status
     so that SCOOP does not print it as a traceback), 130 for Ctrl-C (as
     shells give a process that SIGINT ended). Any error that comes after a
@@ -501,9 +499,6 @@ def _note_interrupts(signalled):
 
 
 def _report(error, prog):
-    if isinstance(error, WorkerLost):  # not the input's fault: the run is kept, resume it
-        print(f"{prog}: error: {_one_line(str(error))}", file=sys.stderr)
-        return 1
     if isinstance(error, OSError):  # a folder for a file, a read-only folder, a full disk...
         print(f"{prog}: error: {_one_line(os_error_message(error))}", file=sys.stderr)
         return 2

@@ -16,12 +16,10 @@ import time
 
 STALL_SECONDS = 600.0
 """Under SCOOP, a generation whose remote results stop coming for this long (and for
-20 times as long as this process took for its own share) has lost a worker:
-:class:`WorkerLost` is raised. ``SOLDIER_DEAP_SCOOP_STALL`` (seconds) replaces it."""
+20 times as long as this process took for its own share) has lost them: this process
+plays the missing tasks itself. ``SOLDIER_DEAP_SCOOP_STALL`` (seconds) replaces it."""
 
-
-class WorkerLost(ConnectionError):
-    """Under SCOOP, results that never came back: a worker died or cannot be reached."""
+_ON_OUR_OWN = []  # not empty once SCOOP lost results: every later generation plays here
 
 
 def scoop_running():
@@ -172,21 +170,26 @@ def _stall_seconds():
 
 
 def scoop_map(func, items):
-    """SCOOP's ``futures.map``, with this process doing its share and a stall timeout.
+    """SCOOP's ``futures.map``, with this process doing its share and a stall guard.
 
     The root evaluates ``1/SIZE`` of ``items`` itself while the workers do the
     rest, then waits for their results in short polls, so a Ctrl-C is handled
-    by the run (see :func:`_interrupt_once`) and a lost worker raises
-    :class:`WorkerLost` after :func:`_stall_seconds` without a result (or 20
-    times the root's own share's time, if longer) instead of waiting for ever.
-    SCOOP's own resending of lost tasks still works within that time. Returns
-    the results in the order of ``items``.
+    by the run (see :func:`_interrupt_once`). When no result has come for
+    :func:`_stall_seconds` (or 20 times the root's own share's time, if
+    longer), the results are lost (a worker died, or SCOOP's broker dropped a
+    message: soravux/scoop#14): the root plays the missing tasks itself, says
+    so on stderr, and plays every later generation itself too. Every task's
+    result is fixed by its battles' seeds, so the run goes on exactly as it
+    would have, only without the workers. SCOOP's own resending of lost tasks
+    still works within that time. Returns the results in the order of ``items``.
     """
     from scoop import _control as control
     from scoop import futures
 
     _interrupt_point()
     items = list(items)
+    if _ON_OUR_OWN:
+        return [func(item) for item in items]
     local = len(items) // max(1, scoop_workers())
     remote = [futures.submit(func, item) for item in items[local:]]
     queue = control.execQueue
@@ -205,14 +208,21 @@ def scoop_map(func, items):
             pending -= done
             last = time.monotonic()
         elif time.monotonic() - last > limit:
-            raise WorkerLost(
+            print(
                 f"SCOOP: {len(pending)} of {len(remote)} evaluation tasks gave no result for"
-                f" {limit:.0f} s (a worker lost?); the run's last checkpoint is kept:"
-                " continue it with --resume"
+                f" {limit:.0f} s (a worker lost?): this process plays them, and every later"
+                " generation, itself (the same results; stop and resume the run to use"
+                " SCOOP's workers again)",
+                file=sys.stderr,
+                flush=True,
             )
-        queue.flush()
+            _ON_OUR_OWN.append(True)
+            break
     results = []
-    for future in remote:
+    for future, item in zip(remote, items[local:], strict=True):
+        if future in pending:
+            results.append(func(item))
+            continue
         results.append(future.result())
         future._delete()  # else SCOOP keeps every finished future of the run
     return mine + results

@@ -6,7 +6,6 @@ import signal
 import pytest
 
 from soldier_deap.cli import report_errors
-from soldier_deap.evolution.parallel import WorkerLost
 
 
 def _raise(error):
@@ -24,7 +23,6 @@ def _raise(error):
          "p: error: c.json: No space left on device"),
         (FileNotFoundError("no behaviour file 'b'"), 2, "p: error: no behaviour file 'b'"),
         (ValueError("two\nlines"), 2, "p: error: two lines"),
-        (WorkerLost("SCOOP: 1 of 4 tasks"), 1, "p: error: SCOOP: 1 of 4 tasks"),
         (OverflowError("int too large"), 2, "p: error: OverflowError: int too large"),
         (KeyboardInterrupt(), 130, "p: interrupted"),
     ],

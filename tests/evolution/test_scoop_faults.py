@@ -1,4 +1,4 @@
-"""Experiment scripts fail loudly, also under SCOOP: one line, a non-zero status, a kept run."""
+"""Experiment scripts fail loudly, also under SCOOP, and a lost SCOOP worker loses no run."""
 
 import json
 import os
@@ -86,7 +86,8 @@ def _no_scoop_process_left(session):
     assert not left, "SCOOP processes left running"
 
 
-def test_a_killed_scoop_worker_ends_the_run_in_bounded_time_and_it_resumes_exactly(tmp_path):
+def test_a_killed_scoop_worker_costs_time_not_the_run(tmp_path):
+    # the root plays the lost tasks, then every later generation, itself: the same run
     generations = ["--generations", "12"]
     straight = script(*RUN, *generations, "--out", "straight", cwd=tmp_path)
     proc = script(*RUN, *generations, "--out", "s", scoop=True, cwd=tmp_path,
@@ -106,16 +107,16 @@ def test_a_killed_scoop_worker_ends_the_run_in_bounded_time_and_it_resumes_exact
     _no_scoop_process_left(proc.pid)
     # SCOOP's broker may print its own "ZMQError: Host unreachable" traceback: none of ours
     assert not _our_frames(out), out[-4000:]
-    if status != 0:  # stopped: one line, and the checkpoint is whole and resumes
-        assert "a worker lost?); the run's last checkpoint is kept" in out
-        kept = read_checkpoint(checkpoint)
-        assert kept["generation"] < 12
-        resumed = script(*RUN, *generations, "--resume", "s/checkpoint.json", cwd=tmp_path)
-        assert finished(resumed)[0] == 0
+    assert status == 0, out[-4000:]
+    # SCOOP may resend the task to the live root within the stall time; else the root says
+    # it played the lost ones
+    lost = "gave no result for 4 s (a worker lost?): this process plays them"
+    assert lost in out or "evaluation tasks" not in out, out[-4000:]
     assert finished(straight)[0] == 0
     ends = [read_checkpoint(tmp_path / f / "checkpoint.json") for f in ("straight", "s")]
     assert ends[0]["generation"] == ends[1]["generation"] == 12
     assert ends[0]["hall_of_fame"] == ends[1]["hall_of_fame"]
+    assert ends[0]["population"] == ends[1]["population"]
 
 
 def test_ctrl_c_under_scoop_saves_the_run_as_without_scoop(tmp_path):
