@@ -183,9 +183,14 @@ def run_budget(args, checkpoint):
         if minutes and minutes - data["elapsed"] / 60 <= 0:  # its time is spent: test it
             return {"generations": max(1, data["generation"]), "resume": checkpoint}
     # minutes is the whole run's budget: a resumed run counts the time it has spent
-    budget = {"minutes": minutes} if minutes else {}
-    budget.update({"generations": generations} if generations else {})
-    return {**budget, **({"resume": checkpoint} if checkpoint else {})}
+    budget = {}
+    if minutes:
+        budget["minutes"] = minutes
+    if generations:
+        budget["generations"] = generations
+    if checkpoint:
+        budget["resume"] = checkpoint
+    return budget
 
 
 def test_done(folder, args):

@@ -16,7 +16,7 @@ import argparse
 from soldier_deap.evolution import presets
 from soldier_deap.evolution.cgp import CGPConfig
 from soldier_deap.evolution.settings import DEFAULTS, RunSettings, option  # noqa: F401 - its home
-from soldier_deap.evolution.techniques import TECHNIQUES, script_settings
+from soldier_deap.evolution.techniques import get_technique, script_settings
 from soldier_deap.evolution.toolbox import GPConfig
 from soldier_deap.rules import DEFAULT_RULES
 
@@ -423,9 +423,7 @@ def technique_parser(name, description=None, prog=None):
     Its set and fitness defaults, and for contextual GP its context options,
     come from the technique's entry.
     """
-    if name not in TECHNIQUES:
-        raise ValueError(f"unknown technique {name!r}; known: {', '.join(TECHNIQUES)}")
-    technique = TECHNIQUES[name]
+    technique = get_technique(name)
     own = script_settings(technique)
     parser = argparse.ArgumentParser(
         prog=prog, description=description or f"Evolve a soldier: {technique.label}."

@@ -61,6 +61,13 @@ TECHNIQUES = {
 """Technique name -> :class:`Technique`, in the paper's order."""
 
 
+def get_technique(name):
+    """The :class:`Technique` called ``name``; ``ValueError`` naming the known ones if none."""
+    if name not in TECHNIQUES:
+        raise ValueError(f"unknown technique {name!r}; known: {', '.join(TECHNIQUES)}")
+    return TECHNIQUES[name]
+
+
 def script_fitness(technique):
     """The fitness a technique's script defaults to: ``None`` (the preset's) for a staged one.
 
@@ -88,8 +95,7 @@ def settings_for(name, **overrides):
     ``settings_for("cgp-rooms", seed=3)`` is what ``experiments/cgp_spatial.py
     --seed 3`` runs.
     """
-    if name not in TECHNIQUES:
-        raise ValueError(f"unknown technique {name!r}; known: {', '.join(TECHNIQUES)}")
+    technique = get_technique(name)
     from soldier_deap.evolution.settings import RunSettings  # the table itself stays light
 
-    return RunSettings(**{**script_settings(TECHNIQUES[name]), **overrides})
+    return RunSettings(**{**script_settings(technique), **overrides})
