@@ -134,7 +134,10 @@ def child(args):
     toolbox = make_toolbox(config, get_arena(), seed=1)
     map_, workers, close = parallel.make_map(1)
     toolbox.register("map", map_)
-    chunks = 1 if workers == 1 else 4 * workers
+    if hasattr(parallel, "chunks_for"):
+        chunks = parallel.chunks_for(workers)
+    else:  # older code (a --baseline) cut a generation in 4 pieces a worker
+        chunks = 1 if workers == 1 else 4 * workers
     state = algorithms.new_state(toolbox, args.population, args.seed)
     warm_started = time.perf_counter()
     algorithms.eaSoldier(state, toolbox, args.warm, chunks=chunks)

@@ -17,6 +17,7 @@ An individual is a program tree (GP) or a list of :class:`~soldier_deap.genes.Ge
 task it travels as a line, or as a tuple of ``(point or None, line)`` pairs.
 """
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -317,6 +318,28 @@ def chunked(items, chunks):
     return [items[offset : offset + count] for offset, count in shares]
 
 
+class _PackedTasks(Sequence):
+    """The :class:`EvalTask` of each piece of a population, packed when first asked for."""
+
+    def __init__(self, population, pieces, spec, generation):
+        self._population, self._pieces = population, pieces
+        self._spec, self._generation = spec, generation
+        self._tasks = [None] * len(pieces)
+
+    def __len__(self):
+        return len(self._pieces)
+
+    def __getitem__(self, index):
+        if isinstance(index, slice):
+            return [self[i] for i in range(*index.indices(len(self)))]
+        task = self._tasks[index]
+        if task is None:
+            members = [self._population[i] for i in self._pieces[index]]
+            task = EvalTask(self._spec, self._generation, (), pack_of(members, self._spec))
+            self._tasks[index] = task
+        return task
+
+
 def evaluate_population(population, spec, generation, map_=map, chunks=1):
     """Evaluate every individual of ``population`` on generation ``generation``'s battles.
 
@@ -339,11 +362,10 @@ def evaluate_population(population, spec, generation, map_=map, chunks=1):
         return len(population)
     pieces = chunked(list(range(len(population))), chunks)
     if spec.engine == "fast" and spec.context is None:
-        # Lowered here (cheaply, in one batch) rather than printed here and parsed there.
-        tasks = [
-            EvalTask(spec, generation, (), pack_of([population[i] for i in piece], spec))
-            for piece in pieces
-        ]
+        # Lowered here (cheaply, in one batch) rather than printed here and parsed there,
+        # and each piece only when it is sent: a worker starts on its first task while
+        # this process lowers the others.
+        tasks = _PackedTasks(population, pieces, spec, generation)
     else:
         lines = [to_task_item(ind) for ind in population]
         tasks = [EvalTask(spec, generation, tuple(lines[i] for i in piece)) for piece in pieces]

@@ -13,13 +13,17 @@ import os
 import signal
 import sys
 import time
+from collections.abc import Sequence
 
 STALL_SECONDS = 600.0
 """Under SCOOP, a generation whose remote results stop coming for this long (and for
-20 times as long as this process took for its own share) has lost them: this process
+20 times as long as this process's longest task) has lost them: this process
 plays the missing tasks itself. ``SOLDIER_DEAP_SCOOP_STALL`` (seconds) replaces it."""
 
 _ON_OUR_OWN = []  # not empty once SCOOP lost results: every later generation plays here
+
+IN_FLIGHT = 2
+"""Tasks queued at each SCOOP worker at once: one to play, one ready behind it."""
 
 
 def scoop_running():
@@ -59,6 +63,15 @@ def _init_pool_worker():
     # Ctrl-C reaches the pool's processes too: the run saves itself and ends the pool
     # (its closer), so a worker's KeyboardInterrupt would only print a traceback.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+CHUNKS_PER_WORKER = 8
+"""Evaluation tasks a generation per worker: enough that the last ones to finish are short."""
+
+
+def chunks_for(workers):
+    """The pieces to cut a generation's evaluation into for ``workers`` workers (1: one piece)."""
+    return 1 if workers == 1 else workers * CHUNKS_PER_WORKER
 
 
 def make_map(workers=1):
@@ -169,63 +182,98 @@ def _stall_seconds():
     return value
 
 
+_ABANDONED = []  # futures whose tasks this process played itself: deleted once they end
+
+
+def _forget_abandoned():
+    for future in [f for f in _ABANDONED if f._ended()]:
+        future._delete()  # else SCOOP keeps it, and its result, for the whole run
+        _ABANDONED.remove(future)
+
+
 def scoop_map(func, items):
     """SCOOP's ``futures.map``, with this process doing its share and a stall guard.
 
-    The root evaluates ``1/SIZE`` of ``items`` itself while the workers do the
-    rest, then waits for their results in short polls, so a Ctrl-C is handled
-    by the run (see :func:`_interrupt_once`). When no result has come for
-    :func:`_stall_seconds` (or 20 times the root's own share's time, if
-    longer), the results are lost (a worker died, or SCOOP's broker dropped a
-    message: soravux/scoop#14): the root plays the missing tasks itself, says
-    so on stderr, and plays every later generation itself too. Every task's
-    result is fixed by its battles' seeds, so the run goes on exactly as it
-    would have, only without the workers. SCOOP's own resending of lost tasks
-    still works within that time. Returns the results in the order of ``items``.
+    The tasks are shared out as they finish, not in fixed shares: the workers
+    take tasks from the end of ``items`` (each keeps :data:`IN_FLIGHT` queued, so
+    it never waits on a message), this process plays tasks from the front
+    between polls, and when the two meet it also plays the tasks still queued
+    at the workers, the last sent first, and waits only for the task each
+    worker is likely playing (whichever result comes first is kept: they are
+    the same). A fixed half each left a core idle for up to half a generation
+    when the halves differed. When no result has come for
+    :func:`_stall_seconds` (or 20 times as long as this process took for a
+    task, if longer) while this process has nothing left to play, the results
+    are lost (a worker died, or SCOOP's
+    broker dropped a message: soravux/scoop#14): this process plays the
+    missing tasks itself, says so on stderr, and plays every later generation
+    itself too. Every task's result is fixed by its battles' seeds, so the run
+    goes on exactly as it would have, whoever plays what. A Ctrl-C is handled
+    by the run (see :func:`_interrupt_once`). Returns the results in the order
+    of ``items``.
     """
     from scoop import _control as control
     from scoop import futures
 
     _interrupt_point()
-    items = list(items)
+    _forget_abandoned()
+    if not isinstance(items, Sequence):
+        items = list(items)  # a sequence is read an item at a time: it may make them lazily
     if _ON_OUR_OWN:
         return [func(item) for item in items]
-    local = len(items) // max(1, scoop_workers())
-    remote = [futures.submit(func, item) for item in items[local:]]
+    results = [None] * len(items)
+    front, back = 0, len(items)  # this process plays [front, back); workers took the rest
+    depth = IN_FLIGHT * max(0, scoop_workers() - 1)
+    playing = max(1, scoop_workers() - 1)  # tasks the workers are likely playing at the end
+    pending = {}  # future -> index
     queue = control.execQueue
-    queue.flush()  # to the broker now, not when this process would next wait
-    started = time.monotonic()
-    with _one_engine_thread():  # a worker's core is busy with its own share
-        mine = [func(item) for item in items[:local]]
-    limit = max(_stall_seconds(), 20 * (time.monotonic() - started))
-    pending, last = set(remote), time.monotonic()
-    while pending:
-        _interrupt_point()
-        queue.socket._poll(200)  # milliseconds: blocks, unlike futures.wait's busy loop
-        queue.updateQueue()
-        done = {f for f in pending if f._ended()}
-        if done:
-            pending -= done
-            last = time.monotonic()
-        elif time.monotonic() - last > limit:
-            print(
-                f"SCOOP: {len(pending)} of {len(remote)} evaluation tasks gave no result for"
-                f" {limit:.0f} s (a worker lost?): this process plays them, and every later"
-                " generation, itself (the same results; stop and resume the run to use"
-                " SCOOP's workers again)",
-                file=sys.stderr,
-                flush=True,
-            )
-            _ON_OUR_OWN.append(True)
-            break
-    results = []
-    for future, item in zip(remote, items[local:], strict=True):
-        if future in pending:
-            results.append(func(item))
-            continue
-        results.append(future.result())
-        future._delete()  # else SCOOP keeps every finished future of the run
-    return mine + results
+    longest, last = 0.0, time.monotonic()
+    with _one_engine_thread():  # a worker's core is busy with its own tasks
+        while front < back or pending:
+            _interrupt_point()
+            while len(pending) < depth and front < back:
+                back -= 1
+                pending[futures.submit(func, items[back])] = back
+                queue.flush()  # to the broker now, not when this process would next wait
+            if front < back or len(pending) > playing:
+                if front < back:
+                    index = front
+                    front += 1
+                else:
+                    # Nothing left here: play the task sent last, which its worker has
+                    # likely not begun, rather than wait for it (the result is the same
+                    # whoever plays it, and that worker's core would be idle after it).
+                    future, index = min(pending.items(), key=lambda entry: entry[1])
+                    del pending[future]
+                    _ABANDONED.append(future)
+                started = time.monotonic()
+                results[index] = func(items[index])
+                longest = max(longest, time.monotonic() - started)
+                queue.updateQueue()
+            else:
+                queue.socket._poll(200)  # milliseconds: blocks, unlike futures.wait's busy loop
+                queue.updateQueue()
+            done = [f for f in pending if f._ended()]
+            for future in done:
+                results[pending.pop(future)] = future.result()
+                future._delete()  # else SCOOP keeps every finished future of the run
+            if done or front < back or len(pending) > playing:
+                last = time.monotonic()
+            elif time.monotonic() - last > max(_stall_seconds(), 20 * longest):
+                break
+    if pending:
+        print(
+            f"SCOOP: {len(pending)} evaluation tasks gave no result for"
+            f" {max(_stall_seconds(), 20 * longest):.0f} s (a worker lost?): this process"
+            " plays them, and every later generation, itself (the same results; stop and"
+            " resume the run to use SCOOP's workers again)",
+            file=sys.stderr,
+            flush=True,
+        )
+        _ON_OUR_OWN.append(True)
+        for index in pending.values():
+            results[index] = func(items[index])
+    return results
 
 
 def _scoop_siblings(parent):

@@ -149,7 +149,7 @@ def run(settings, out=sys.stdout):
     checkpoint = os.path.join(folder, "checkpoint.json")
     map_, workers, close = parallel.make_map(settings.workers)
     toolbox.register("map", map_)
-    chunks = 1 if workers == 1 else workers * 4
+    chunks = parallel.chunks_for(workers)
     log_path = os.path.join(folder, "log.jsonl")
     with open(log_path, "w", encoding="utf-8") as log:
         for entry in logbook_entries(state.logbook):

@@ -81,10 +81,24 @@ STACK_WALK_UP_EDITS = {
         f"IFGTZ(SUBTRACT({STACK_ENEMY_DISTANCE}, 1.5), {_STEP_IN}, SHOOT)"
     ),
     "part: face the enemy, then shoot": f"DO_TWO(0, {STACK_FACE_ENEMY}, SHOOT)",
+    "walk to a cell 5 ahead unseen, shoot when near it or seen": (
+        "IF_WE_SEE_EACH_OTHER(SHOOT, IF_IWG_CLOSE(SHOOT, IFGTZ(DISTANCE_TO_IWG, MOVE_TO_IWG,"
+        " DO_TWO(0, PUSH_TARGET_POSITION(0, 5), MOVE_TO_IWG))))"
+    ),
+    "hide when seen, unless I have hurt it": (
+        "IF_WE_SEE_EACH_OTHER(IF_I_HAVE_HURT_IT(SHOOT, DO_TWO(0, PUSH_SAFE_POSITION,"
+        " MOVE_TO_IWG)), SHOOT)"
+    ),
+    "hide when seen and hurt": (
+        "IF_WE_SEE_EACH_OTHER(IF_I_AM_HURT(DO_TWO(0, PUSH_SAFE_POSITION, MOVE_TO_IWG), SHOOT),"
+        " SHOOT)"
+    ),
 }
 """Label -> the stack-set subtree for each ``SHOOT``: the same walk-up and parts as
 :data:`WALK_UP_EDITS`, stepping forward after facing the enemy (``MOVE_TO_IWG`` needs
-a cell, and the stack set cannot push the enemy's)."""
+a cell, and the stack set cannot push the enemy's); then two short ways round the
+missing distance: a walk of a few cells towards a cell pushed ahead (``IWG``), and
+hiding from a fight in which the enemy sees the soldier (``PUSH_SAFE_POSITION``)."""
 
 EDITS_BY_SET = {"typed": WALK_UP_EDITS, "stack": STACK_WALK_UP_EDITS}
 """Primitive set name -> its walk-up edits (the plain set has no DO node to take a maximum)."""
