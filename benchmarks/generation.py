@@ -13,7 +13,9 @@ Every setup also reports ``evaluation`` (``evaluate_population``, which holds
 the battles and the lowering). Under SCOOP the battles run in the workers, so
 the root reports no ``battles``; its ``lowering`` is what the root itself
 lowered (the tasks carry packed code), and ``rest`` is what is neither
-evaluation nor variation.
+evaluation nor variation. Under SCOOP the root also reports ``waiting``: the
+time it sat blocked waiting for the workers' results with nothing of its own
+left to play, a core standing idle (part of ``evaluation``).
 
 Three ways to run it:
 
@@ -112,6 +114,14 @@ class _Timer:
             self.seconds += time.perf_counter() - started
 
 
+def _scoop_socket():
+    # The root blocks on this socket only while it waits for workers' results with
+    # nothing of its own left to play: that time is a core standing idle.
+    from scoop import _control
+
+    return _control.execQueue.socket
+
+
 def child(args):
     """Evolve ``args.warm`` generations, then time ``args.repeats``; return a dict."""
     sys.path.insert(0, os.path.abspath(args.code))
@@ -142,6 +152,7 @@ def child(args):
     warm_started = time.perf_counter()
     algorithms.eaSoldier(state, toolbox, args.warm, chunks=chunks)
     warm_seconds = time.perf_counter() - warm_started
+    waiting = _Timer(_scoop_socket(), "_poll") if parallel.scoop_running() else None
     timers = {
         "battles": _Timer(play, "run_pack"),
         "lowering": _Timer(play, "prepare"),
@@ -150,7 +161,7 @@ def child(args):
     }
     generations = []
     for _ in range(args.repeats):
-        for timer in timers.values():
+        for timer in (*timers.values(), *([waiting] if waiting else [])):
             timer.seconds = 0.0
         started = time.perf_counter()
         algorithms.eaSoldier(state, toolbox, state.generation + 1, chunks=chunks)
@@ -162,6 +173,7 @@ def child(args):
         else:  # the battles ran in the workers; "lowering" is what the root lowered
             phases["battles"] = None
         phases["whole"] = whole
+        phases["waiting"] = waiting.seconds if waiting else None
         generations.append(phases)
     close()
     digest = hashlib.sha256(
@@ -224,7 +236,7 @@ def _best(measurements):
 
 def _line(name, phases):
     cells = []
-    for phase in (*PHASES, "evaluation", "whole"):
+    for phase in (*PHASES, "evaluation", "whole", "waiting"):
         value = phases.get(phase)
         cells.append("     -" if value is None else f"{value:6.3f}")
     return f"{name:28s} " + " ".join(cells)
@@ -245,7 +257,7 @@ def compare(args):
         for name, (code, scoop) in setups.items():
             measured[name].append(_run_child(args, code, scoop))
     best = {name: _best(runs) for name, runs in measured.items()}
-    heads = " ".join(f"{p[:6]:>6s}" for p in (*PHASES, "eval", "whole"))
+    heads = " ".join(f"{p[:6]:>6s}" for p in (*PHASES, "eval", "whole", "wait"))
     print(f"{'seconds per generation':28s} {heads}")
     for name, phases in best.items():
         print(_line(name, phases))
@@ -259,7 +271,7 @@ def compare(args):
         ratios[f"{label}: scoop / in-process"] = scoop / inproc
     if args.baseline:
         for kind in ("in_process_2_threads", f"scoop_{args.scoop_workers}_workers"):
-            for phase in (*PHASES, "evaluation", "whole"):
+            for phase in (*PHASES, "evaluation", "whole", "waiting"):
                 old, new = best[f"baseline_{kind}"][phase], best[f"now_{kind}"][phase]
                 if old is not None and new:
                     ratios[f"baseline / now, {kind}, {phase}"] = old / new

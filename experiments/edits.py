@@ -5,16 +5,19 @@
 tests a typed-set or stack-set behaviour and, on the same test battles, each
 walk-up edit of its set (``soldier_deap.review.edits.EDITS_BY_SET``: every
 ``SHOOT`` replaced by a walk-up subtree, or by one part of it), prints a Markdown table and, with
-``--json FILE``, writes the rows. ``docs/quality.md`` quotes its table.
+``--json FILE``, writes the rows; ``--save DIR`` writes each edited program as a
+behaviour file (``DIR/edit-K.txt``, K its row: ``soldier-deap show DIR/edit-1.txt
+--engagements 2000`` tells how its fights begin). ``docs/quality.md`` quotes its table.
 """
 
 import argparse
+import os
 import sys
 
 from soldier_deap.arena import DEFAULT_MAP, get_arena
 from soldier_deap.argtypes import non_negative_int, positive_int
-from soldier_deap.atomic import write_json
-from soldier_deap.programs.files import load_behaviour
+from soldier_deap.atomic import write_json, write_text
+from soldier_deap.programs.files import format_behaviour, load_behaviour
 from soldier_deap.review.edits import edit_table, format_edit_table
 
 
@@ -32,6 +35,12 @@ def main(argv=None):
     parser.add_argument(
         "--json", default=None, metavar="FILE", help="also write the rows here (default: none)"
     )
+    parser.add_argument(
+        "--save",
+        default=None,
+        metavar="DIR",
+        help="also write each edited program to DIR/edit-K.txt, K its row (default: none)",
+    )
     args = parser.parse_args(argv)
     behaviour = load_behaviour(args.behaviour)
     try:  # the edits are those of the behaviour's set; edit_table names the sets that have some
@@ -42,6 +51,12 @@ def main(argv=None):
     print(format_edit_table(rows), end="")
     if args.json:
         write_json(args.json, {"behaviour": args.behaviour, "map": args.map, "rows": rows})
+    if args.save:
+        os.makedirs(args.save, exist_ok=True)
+        for k, row in enumerate(rows):
+            comments = (f"{args.behaviour}, edit: {row['label']}",)
+            text = format_behaviour(row["program"], behaviour.set_name, comments)
+            write_text(os.path.join(args.save, f"edit-{k}.txt"), text)
     return 0
 
 

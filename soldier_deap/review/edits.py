@@ -81,6 +81,16 @@ STACK_WALK_UP_EDITS = {
         f"IFGTZ(SUBTRACT({STACK_ENEMY_DISTANCE}, 1.5), {_STEP_IN}, SHOOT)"
     ),
     "part: face the enemy, then shoot": f"DO_TWO(0, {STACK_FACE_ENEMY}, SHOOT)",
+    "walk up, shoot when seen or close; shoot when a wall is ahead": (
+        f"IF_WE_SEE_EACH_OTHER(SHOOT, IFGTZ(SUBTRACT({STACK_ENEMY_DISTANCE}, 1.5),"
+        f" DO_TWO(0, {STACK_FACE_ENEMY}, IFGTZ(DISTANCE_IN_DIRECTION(0), MOVE_FORWARD, SHOOT)),"
+        " SHOOT))"
+    ),
+    "walk up by MOVE_TO_IWG to a cell pushed far ahead, shoot when seen or close": (
+        f"IF_WE_SEE_EACH_OTHER(SHOOT, IFGTZ(SUBTRACT({STACK_ENEMY_DISTANCE}, 1.5),"
+        f" DO_TWO(0, {STACK_FACE_ENEMY}, DO_TWO(0, PUSH_TARGET_POSITION(0, 19), MOVE_TO_IWG)),"
+        " SHOOT))"
+    ),
     "walk to a cell 5 ahead unseen, shoot when near it or seen": (
         "IF_WE_SEE_EACH_OTHER(SHOOT, IF_IWG_CLOSE(SHOOT, IFGTZ(DISTANCE_TO_IWG, MOVE_TO_IWG,"
         " DO_TWO(0, PUSH_TARGET_POSITION(0, 5), MOVE_TO_IWG))))"
@@ -96,9 +106,11 @@ STACK_WALK_UP_EDITS = {
 }
 """Label -> the stack-set subtree for each ``SHOOT``: the same walk-up and parts as
 :data:`WALK_UP_EDITS`, stepping forward after facing the enemy (``MOVE_TO_IWG`` needs
-a cell, and the stack set cannot push the enemy's); then two short ways round the
-missing distance: a walk of a few cells towards a cell pushed ahead (``IWG``), and
-hiding from a fight in which the enemy sees the soldier (``PUSH_SAFE_POSITION``)."""
+a cell, and the stack set cannot push the enemy's); the same walk-up shooting when a
+wall is ahead, or stepping by ``MOVE_TO_IWG`` to a cell pushed far along the facing
+(round walls); then two short ways round the missing distance: a walk of a few cells
+towards a cell pushed ahead (``IWG``), and hiding from a fight in which the enemy sees
+the soldier (``PUSH_SAFE_POSITION``)."""
 
 EDITS_BY_SET = {"typed": WALK_UP_EDITS, "stack": STACK_WALK_UP_EDITS}
 """Primitive set name -> its walk-up edits (the plain set has no DO node to take a maximum)."""
@@ -143,8 +155,9 @@ def edit_table(behaviour, arena, battles, seed=0, edits=None, name="SHOOT"):
 
     Returns:
         A list of dicts, the unchanged program first: ``label``, ``replaced``
-        (nodes replaced), ``nodes`` (program size) and ``rates``
-        (:func:`soldier_deap.scores.rates` of its tally).
+        (nodes replaced), ``nodes`` (program size), ``rates``
+        (:func:`soldier_deap.scores.rates` of its tally) and ``program`` (the
+        edited tree's text, a behaviour file's program line).
     """
     if behaviour.context is not None:
         raise ValueError(f"{behaviour.source}: edit_table takes a single program, not genes")
@@ -167,7 +180,13 @@ def edit_table(behaviour, arena, battles, seed=0, edits=None, name="SHOOT"):
         edited = dataclasses.replace(behaviour, trees=[tree])
         tally = test_behaviour(edited, arena, battles, seed, bar=False)
         out.append(
-            {"label": label, "replaced": count, "nodes": len(tree), "rates": scores.rates(tally)}
+            {
+                "label": label,
+                "replaced": count,
+                "nodes": len(tree),
+                "rates": scores.rates(tally),
+                "program": str(tree),
+            }
         )
     return out
 

@@ -1,3 +1,8 @@
+import json
+import os
+import subprocess
+import sys
+
 import pytest
 from deap import gp
 
@@ -16,6 +21,8 @@ from soldier_deap.review.edits import (
 )
 from soldier_deap.review.engagements import engagements
 from soldier_deap.rules import Rules
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def test_replace_nodes_puts_the_subtree_at_every_node_the_height_allows():
@@ -126,3 +133,23 @@ def test_edit_table_picks_the_edits_of_the_behaviours_set():
     assert EDITS_BY_SET["typed"] is WALK_UP_EDITS
     with pytest.raises(ValueError, match="no walk-up edits for the plain set"):
         edit_table(load_behaviour("wall_walker"), arena, 10)
+
+
+def test_the_edits_script_saves_each_edited_program_as_a_behaviour_file(tmp_path):
+    # What --save writes loads back as the row's program, the unchanged one first.
+    script = os.path.join(ROOT, "experiments", "edits.py")
+    command = [sys.executable, script, "champion_stack", "--battles", "20", "--json",
+               str(tmp_path / "rows.json"), "--save", str(tmp_path / "edits")]  # fmt: skip
+    done = subprocess.run(
+        command, capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=ROOT)
+    )
+    assert done.returncode == 0, done.stderr
+    rows = json.loads((tmp_path / "rows.json").read_text())["rows"]
+    assert len(rows) == 1 + len(STACK_WALK_UP_EDITS)
+    original = load_behaviour("champion_stack")
+    for k, row in enumerate(rows):
+        saved = load_behaviour(str(tmp_path / "edits" / f"edit-{k}.txt"))
+        assert saved.set_name == "stack" and str(saved.tree) == row["program"]
+        assert len(saved.tree) == row["nodes"]
+        assert row["label"] in saved.comments[0]
+    assert rows[0]["program"] == str(original.tree)
