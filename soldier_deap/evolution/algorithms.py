@@ -10,6 +10,7 @@ exactly as if it had not stopped.
 """
 
 import copy
+import functools
 import random
 import time
 from dataclasses import dataclass, field, replace
@@ -18,7 +19,7 @@ import numpy as np
 from deap import tools
 
 from soldier_deap import scores
-from soldier_deap.evolution import curriculum, polish
+from soldier_deap.evolution import curriculum, polish, selection
 from soldier_deap.evolution.evaluate import evaluate_population, map_shares, tallies_of
 from soldier_deap.genes import Gene
 from soldier_deap.programs.parse import parse_program
@@ -140,21 +141,32 @@ def vary(population, toolbox, n, cxpb, mutpb, invalidate=invalidate):
     ``invalidate``. The main loop, islands and contextual specialization
     all breed with it. Draws from the global ``random``.
     """
+    select = _selector(toolbox, population)
     offspring = []
     while len(offspring) < n:
         op = random.random()
         if op < cxpb:
-            a, b = (toolbox.clone(p) for p in toolbox.select(population, 2))
+            a, b = (toolbox.clone(p) for p in select(2))
             a, b = toolbox.mate(a, b)
             offspring.extend([a, b][: n - len(offspring)])
         elif op < cxpb + mutpb:
-            (child,) = toolbox.mutate(toolbox.clone(toolbox.select(population, 1)[0]))
+            (child,) = toolbox.mutate(toolbox.clone(select(1)[0]))
             offspring.append(child)
         else:
-            offspring.append(toolbox.clone(toolbox.select(population, 1)[0]))
+            offspring.append(toolbox.clone(select(1)[0]))
     for child in offspring:
         invalidate(child)
     return offspring
+
+
+def _selector(toolbox, population):
+    # ``k -> toolbox.select(population, k)``; for lexicase one picker for the whole
+    # breeding, with the same draws (``selection.lexicase_picker``)
+    select = toolbox.select
+    lexicase = getattr(select, "func", None) is selection.selLexicase and not select.args
+    if lexicase and population:
+        return selection.lexicase_picker(population, **select.keywords)
+    return functools.partial(select, population)
 
 
 def demes(size, islands):

@@ -53,15 +53,31 @@ def selLexicase(individuals, k, ties="random"):  # noqa: N802 - DEAP's naming
     Returns:
         A list of ``k`` of the ``individuals`` (the same objects).
     """
+    return lexicase_picker(individuals, ties)(k)
+
+
+def lexicase_picker(individuals, ties="random"):
+    """``pick(k) -> list``: :func:`selLexicase` of ``individuals``, grouped once.
+
+    ``pick(k)`` makes the same draws and returns the same individuals as
+    ``selLexicase(individuals, k, ties)`` would at that moment; a breeding
+    loop that asks for one or two parents at a time from a population it does
+    not change makes one picker for it (grouping the individuals' case rows
+    is most of a call's time). Arguments as for :func:`selLexicase`.
+    """
     if not individuals:
         raise ValueError("selLexicase needs individuals to select from")
     _check_ties(ties)
     members, rows = _distinct_rows(individuals)
     pools, sizes = _pools(individuals, members, ties)
-    survivors, picks = _draws(rows, sizes, int(k))
-    if np.any(survivors < 0):  # distinct rows cannot tie on every battle
-        raise AssertionError("lexicase: distinct case rows tied on every battle")
-    return [individuals[int(pools[s][p])] for s, p in zip(survivors, picks, strict=True)]
+
+    def pick(k):
+        survivors, picks = _draws(rows, sizes, int(k))
+        if np.any(survivors < 0):  # distinct rows cannot tie on every battle
+            raise AssertionError("lexicase: distinct case rows tied on every battle")
+        return [individuals[int(pools[s][p])] for s, p in zip(survivors, picks, strict=True)]
+
+    return pick
 
 
 def _check_ties(ties):

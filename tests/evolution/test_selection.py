@@ -15,12 +15,19 @@ from soldier_deap.evolution.algorithms import (
     eaSoldier,
     new_state,
     retest,
+    vary,
     vary_islands,
 )
 from soldier_deap.evolution.checkpoint import load_checkpoint, save_checkpoint
 from soldier_deap.evolution.evaluate import evaluate_population, tallies_of
 from soldier_deap.evolution.options import add_run_arguments, resolve_preset
-from soldier_deap.evolution.selection import SELECTIONS, register_selection, selLexicase
+from soldier_deap.evolution.selection import (
+    SELECTIONS,
+    TIES,
+    lexicase_picker,
+    register_selection,
+    selLexicase,
+)
 from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
 
 
@@ -97,6 +104,47 @@ def test_lexicase_one_parent_at_a_time_agrees_and_sees_a_new_evaluation():
     assert {p.name for p in selLexicase(people, 10)} == {7}
     others = [Case(i, rng.integers(0, 5, size=20)) for i in range(100, 110)]
     assert {p.name for p in selLexicase(others, 20)} <= set(range(100, 110))
+
+
+def test_a_lexicase_picker_makes_the_draws_of_selLexicase_call_by_call():  # noqa: N802
+    # vary() makes one picker per breeding: the same parents, the same random state after
+    class Sized(Case):
+        def __len__(self):
+            return 1 + self.name % 3
+
+    rng = np.random.default_rng(8)
+    rows = rng.integers(0, 4, size=(10, 25))
+    people = [Sized(i, rows[i % 10]) for i in range(40)]  # copies: ties for "smallest"
+    for ties in TIES:
+        random.seed(6)
+        calls = [selLexicase(people, k, ties) for k in (2, 1, 2, 2, 1, 1, 2)]
+        after = random.getstate()
+        random.seed(6)
+        pick = lexicase_picker(people, ties)
+        assert [pick(k) for k in (2, 1, 2, 2, 1, 1, 2)] == calls
+        assert random.getstate() == after
+    with pytest.raises(ValueError, match="needs individuals"):
+        lexicase_picker([])
+
+
+def test_vary_breeds_the_same_with_a_picker_as_with_plain_calls():
+    # the toolbox's lexicase is replaced by one picker inside vary(); any other select
+    # wrapped round it is called as it is: both breed the same offspring
+    rng = np.random.default_rng(9)
+    people = [Case(i, rng.integers(0, 4, size=25)) for i in range(30)]
+    toolbox = base.Toolbox()
+    toolbox.register("clone", lambda ind: Case(ind.name, ind.cases))
+    toolbox.register("mate", lambda a, b: (a, b))
+    toolbox.register("mutate", lambda a: (a,))
+    runs = []
+    for wrapped in (False, True):
+        toolbox.register("select", selLexicase, ties="random")
+        if wrapped:
+            toolbox.register("select", lambda pop, k, inner=toolbox.select: inner(pop, k))
+        random.seed(12)
+        kids = vary(people, toolbox, 40, 0.6, 0.3, invalidate=lambda ind: None)
+        runs.append(([kid.name for kid in kids], random.getstate()))
+    assert runs[0] == runs[1]
 
 
 def test_lexicase_always_picks_an_individual_best_on_every_battle():
