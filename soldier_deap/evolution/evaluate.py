@@ -8,9 +8,11 @@ compares like with like and a new generation meets new battles.
 Work travels as :class:`EvalTask` objects, never pickled trees or ``creator``
 classes, so SCOOP workers and process pools need nothing but this package. A
 task of programs without contexts (fast engine) holds their packed bytecode,
-lowered in the root in one batch (:func:`pack_of`), so a worker only plays the
-battles; other tasks hold tree *strings*, which a worker parses (without
-``eval``). Either way a worker returns plain tuples.
+lowered in the root in one batch, each behaviour once (programs that play
+alike, :func:`soldier_deap.engine.pack.distinct`, are played once for all of
+them, as in this process), so a worker only plays the battles; other tasks
+hold tree *strings*, which a worker parses (without ``eval``). Either way a
+worker returns plain tuples.
 
 An individual is a program tree (GP) or a list of :class:`~soldier_deap.genes.Gene`
 (contextual GP, with ``EvalSpec.context`` naming the kind of context); as a
@@ -18,7 +20,7 @@ task it travels as a line, or as a tuple of ``(point or None, line)`` pairs.
 """
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -187,8 +189,6 @@ def pack_of(individuals, spec):
     Only for programs without contexts (``spec.context is None``), whose pack
     does not depend on the map: what a task carries to a worker instead of text.
     """
-    from dataclasses import replace
-
     from soldier_deap.engine.play import prepare
 
     if spec.context is not None:
@@ -258,8 +258,6 @@ def choose_champion(candidates, spec, battles):
     :data:`soldier_deap.rng.VALIDATION_FIRST_BATTLE`, which are neither training
     nor test battles. Ties go to the candidate listed first.
     """
-    from dataclasses import replace
-
     from soldier_deap.rng import VALIDATION_FIRST_BATTLE
 
     if battles < 1 or not candidates:
@@ -319,11 +317,19 @@ def chunked(items, chunks):
 
 
 class _PackedTasks(Sequence):
-    """The :class:`EvalTask` of each piece of a population, packed when first asked for."""
+    """The :class:`EvalTask` of each piece of a pack's programs, packed when first asked for.
 
-    def __init__(self, population, pieces, spec, generation):
-        self._population, self._pieces = population, pieces
+    ``full`` is the pack of a whole population (with its genes), ``pieces``
+    lists of indices into it; a task's pack holds those programs only.
+    """
+
+    def __init__(self, full, pieces, spec, generation):
+        from soldier_deap import contexts
+        from soldier_deap.engine.pack import pack
+
+        self._full, self._pieces, self._pack = full, pieces, pack
         self._spec, self._generation = spec, generation
+        self._first = contexts.encode_first(_context(spec)[2])
         self._tasks = [None] * len(pieces)
 
     def __len__(self):
@@ -334,8 +340,9 @@ class _PackedTasks(Sequence):
             return [self[i] for i in range(*index.indices(len(self)))]
         task = self._tasks[index]
         if task is None:
-            members = [self._population[i] for i in self._pieces[index]]
-            task = EvalTask(self._spec, self._generation, (), pack_of(members, self._spec))
+            genes = [[self._full.genes[int(i)]] for i in self._pieces[index]]
+            packed = self._pack(genes, [self._first] * len(genes))
+            task = EvalTask(self._spec, self._generation, (), replace(packed, genes=()))
             self._tasks[index] = task
         return task
 
@@ -360,23 +367,33 @@ def evaluate_population(population, spec, generation, map_=map, chunks=1):
                 cases.flags.writeable = False  # replaced by the next evaluation, never changed
             ind.tally, ind.cases = tally, cases
         return len(population)
-    pieces = chunked(list(range(len(population))), chunks)
     if spec.engine == "fast" and spec.context is None:
-        # Lowered here (cheaply, in one batch) rather than printed here and parsed there,
-        # and each piece only when it is sent: a worker starts on its first task while
-        # this process lowers the others.
-        tasks = _PackedTasks(population, pieces, spec, generation)
+        # Lowered here (cheaply, in one batch) rather than printed here and parsed there;
+        # only the programs that play alike once (as in this process: pieces cut from
+        # the population would each keep their own copies of the same behaviours), and
+        # each piece packed only when it is sent.
+        from soldier_deap.engine.pack import distinct
+        from soldier_deap.engine.play import prepare
+
+        rules, pset, arena = _context(spec)
+        full = prepare(list(population), arena, rules, pset=pset)
+        who, inverse = distinct(full)
+        pieces = chunked(who.tolist(), chunks)
+        tasks = _PackedTasks(full, pieces, spec, generation)
     else:
+        inverse = None
+        pieces = chunked(list(range(len(population))), chunks)
         lines = [to_task_item(ind) for ind in population]
         tasks = [EvalTask(spec, generation, tuple(lines[i] for i in piece)) for piece in pieces]
-    done = 0
+    found = {}  # individual (a representative, with inverse) -> its result
     for piece, results in zip(pieces, map_(run_task, tasks), strict=True):
-        for i, (values, tally, cases) in zip(piece, results, strict=True):
-            population[i].fitness.values = values
-            population[i].tally = scores.Tally(**tally)
-            population[i].cases = None if cases is None else np.frombuffer(cases, np.int8)
-            done += 1
-    return done
+        found.update(zip(piece, results, strict=True))
+    for i, ind in enumerate(population):
+        values, tally, cases = found[i if inverse is None else int(who[inverse[i]])]
+        ind.fitness.values = values
+        ind.tally = scores.Tally(**tally)
+        ind.cases = None if cases is None else np.frombuffer(cases, np.int8)
+    return len(population)
 
 
 class Evaluator:

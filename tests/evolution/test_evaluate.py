@@ -82,3 +82,30 @@ def test_a_task_carries_packed_code_not_text():
         (want,) = evaluations_of([ind], toolbox.spec, 0)
         assert tally == want[0].to_dict() and cases is None
         assert values == scores.get_fitness(toolbox.spec.fitness).values(want[0])
+
+
+def test_tasks_play_each_behaviour_once_and_give_copies_its_result():
+    # Copies and programs that differ only in unreachable code are sent once: the tasks
+    # hold as many programs as pack.distinct finds, and every individual gets its result.
+    from soldier_deap.engine.pack import distinct
+    from soldier_deap.engine.play import prepare
+
+    toolbox = make_toolbox(GPConfig(battles=9, selection="lexicase"), get_arena(), seed=2)
+    population = new_state(toolbox, 8, 3).population
+    population += [toolbox.clone(population[i]) for i in (0, 0, 3, 5)]
+    spec = toolbox.spec
+    sent = []
+
+    def counting_map(function, tasks):
+        sent.extend(len(task.packed.gene_start) - 1 for task in tasks)
+        return serial_map(function, tasks)
+
+    by_tasks = [toolbox.clone(i) for i in population]
+    in_process = [toolbox.clone(i) for i in population]
+    evaluate_population(by_tasks, spec, 4, counting_map, chunks=3)
+    evaluate_population(in_process, spec, 4)
+    packed = prepare(population, get_arena(), pset=toolbox.pset)
+    assert sum(sent) == len(distinct(packed)[0]) <= len(population) - 4
+    for a, b in zip(in_process, by_tasks, strict=True):
+        assert a.fitness.values == b.fitness.values and a.tally == b.tally
+        assert np.array_equal(a.cases, b.cases) and not b.cases.flags.writeable
