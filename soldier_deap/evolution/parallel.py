@@ -185,6 +185,27 @@ def _stall_seconds():
 _ABANDONED = []  # futures whose tasks this process played itself: deleted once they end
 
 
+DEAD_CHECK_SECONDS = 2.0
+"""Under SCOOP, after this long without a result the root checks that its local workers live."""
+
+_LOCAL_WORKERS = []  # the local SCOOP workers alive at the first call: their process ids
+
+
+def _a_local_worker_ended():
+    """Whether a SCOOP worker on this host that lived at the first call has ended since.
+
+    SCOOP's workers on this host are the root's siblings (children of its
+    ``scoop.launch`` process); a worker that died (killed, or SCOOP's own
+    ``AttributeError: 'set' object has no attribute 'sendResultBack'``, DEAP/deap#144)
+    is gone or a zombie. Workers on other hosts are not seen: for them the stall
+    time stays the only guard. Linux only (``/proc``); elsewhere always False.
+    """
+    alive = set(_scoop_siblings(os.getppid(), living=True))
+    if not _LOCAL_WORKERS:
+        _LOCAL_WORKERS.append(alive)
+    return bool(_LOCAL_WORKERS[0] - alive)
+
+
 def _forget_abandoned():
     for future in [f for f in _ABANDONED if f._ended()]:
         future._delete()  # else SCOOP keeps it, and its result, for the whole run
@@ -217,17 +238,62 @@ def scoop_map(func, items):
 
     _interrupt_point()
     _forget_abandoned()
+    _a_local_worker_ended()  # the first call notes the local workers
     if not isinstance(items, Sequence):
         items = list(items)  # a sequence is read an item at a time: it may make them lazily
     if _ON_OUR_OWN:
         return [func(item) for item in items]
+    _bounded_sends(control.execQueue)
+    try:
+        return _shared_out(func, items, control.execQueue, futures)
+    except _zmq_errors() as error:
+        # SCOOP's broker is gone (seen: it ended with a worker that had raised
+        # "'set' object has no attribute 'sendResultBack'"): nothing sent can come back
+        print(
+            f"SCOOP: the broker took no task for {SEND_TIMEOUT_MS / 1000:.0f} s ({error}):"
+            " this process plays this generation's tasks, and every later generation,"
+            " itself (the same results)",
+            file=sys.stderr,
+            flush=True,
+        )
+        _ON_OUR_OWN.append(True)
+        return [func(item) for item in items]
+
+
+SEND_TIMEOUT_MS = 10_000
+"""Under SCOOP, a send to the broker that blocks this long means the broker is gone."""
+
+
+def _bounded_sends(queue):
+    # A send to a broker that has ended blocks for ever (ZMQ DEALER without a peer), and
+    # the stall guard never runs: bound it, once, on SCOOP's task socket.
+    if _SENDS_BOUNDED:
+        return
+    import zmq
+
+    queue.socket.socket.setsockopt(zmq.SNDTIMEO, SEND_TIMEOUT_MS)
+    _SENDS_BOUNDED.append(True)
+
+
+_SENDS_BOUNDED = []
+
+
+def _zmq_errors():
+    try:
+        import zmq
+    except ImportError:  # pragma: no cover - SCOOP needs pyzmq
+        return ()
+    return (zmq.error.ZMQError,)
+
+
+def _shared_out(func, items, queue, futures):
+    """:func:`scoop_map`'s sharing of ``items`` between this process and the workers."""
     results = [None] * len(items)
     front, back = 0, len(items)  # this process plays [front, back); workers took the rest
     depth = IN_FLIGHT * max(0, scoop_workers() - 1)
     playing = max(1, scoop_workers() - 1)  # tasks the workers are likely playing at the end
     pending = {}  # future -> index
-    queue = control.execQueue
-    longest, last = 0.0, time.monotonic()
+    longest, last, ended = 0.0, time.monotonic(), False
     with _one_engine_thread():  # a worker's core is busy with its own tasks
         while front < back or pending:
             _interrupt_point()
@@ -261,12 +327,19 @@ def scoop_map(func, items):
                 last = time.monotonic()
             elif time.monotonic() - last > max(_stall_seconds(), 20 * longest):
                 break
+            elif time.monotonic() - last > DEAD_CHECK_SECONDS and _a_local_worker_ended():
+                ended = True  # no need to wait out the stall time for a result that cannot come
+                break
     if pending:
+        why = (
+            "a SCOOP worker on this host ended"
+            if ended
+            else f"no result for {max(_stall_seconds(), 20 * longest):.0f} s (a worker lost?)"
+        )
         print(
-            f"SCOOP: {len(pending)} evaluation tasks gave no result for"
-            f" {max(_stall_seconds(), 20 * longest):.0f} s (a worker lost?): this process"
-            " plays them, and every later generation, itself (the same results; stop and"
-            " resume the run to use SCOOP's workers again)",
+            f"SCOOP: {len(pending)} evaluation tasks lost, {why}: this process plays them,"
+            " and every later generation, itself (the same results; stop and resume the run"
+            " to use SCOOP's workers again)",
             file=sys.stderr,
             flush=True,
         )
@@ -276,8 +349,11 @@ def scoop_map(func, items):
     return results
 
 
-def _scoop_siblings(parent):
-    """The process ids of the other SCOOP workers started by our ``scoop.launch`` parent."""
+def _scoop_siblings(parent, living=False):
+    """The process ids of the other SCOOP workers started by our ``scoop.launch`` parent.
+
+    ``living``: only those not ended (a zombie has ended).
+    """
     siblings = []
     try:
         entries = os.listdir("/proc")
@@ -294,7 +370,8 @@ def _scoop_siblings(parent):
         except OSError:
             continue
         if int(fields[1]) == parent and b"scoop.bootstrap" in command:
-            siblings.append(int(entry))
+            if not (living and fields[0] in ("Z", "X")):
+                siblings.append(int(entry))
     return siblings
 
 

@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -110,8 +111,13 @@ def test_a_killed_scoop_worker_costs_time_not_the_run(tmp_path):
     assert status == 0, out[-4000:]
     # SCOOP may resend the task to the live root within the stall time; else the root says
     # it played the lost ones
-    lost = "gave no result for 4 s (a worker lost?): this process plays them"
-    assert lost in out or "evaluation tasks" not in out, out[-4000:]
+    # it played the lost ones, having seen the killed worker end (or after the stall time)
+    lost = re.search(
+        r"SCOOP: \d+ evaluation tasks lost, (a SCOOP worker on this host ended|no result for"
+        r" 4 s \(a worker lost\?\)): this process plays them",
+        out,
+    )
+    assert lost or "evaluation tasks" not in out, out[-4000:]
     assert finished(straight)[0] == 0
     ends = [read_checkpoint(tmp_path / f / "checkpoint.json") for f in ("straight", "s")]
     assert ends[0]["generation"] == ends[1]["generation"] == 12

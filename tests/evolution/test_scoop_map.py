@@ -8,6 +8,7 @@ results played here.
 """
 
 import scoop
+import zmq
 from scoop import _control, futures
 
 from soldier_deap.evolution import parallel
@@ -33,9 +34,17 @@ class _Future:
         self.deleted = True
 
 
+class _ZmqSocket:
+    def __init__(self):
+        self.options = {}
+
+    def setsockopt(self, option, value):
+        self.options[option] = value
+
+
 class _Socket:
     def __init__(self, queue):
-        self.queue = queue
+        self.queue, self.socket = queue, _ZmqSocket()
 
     def _poll(self, milliseconds):
         self.queue.waits += 1
@@ -45,11 +54,13 @@ class _Queue:
     """Each update lets the workers finish the oldest task they hold (``slow``: only
     after this process has waited for them)."""
 
-    def __init__(self, slow=False):
+    def __init__(self, slow=False, broker_gone=False):
         self.sent, self.waits, self.socket, self.slow = [], 0, _Socket(self), slow
+        self.broker_gone = broker_gone
 
     def flush(self):
-        pass
+        if self.broker_gone:
+            raise zmq.error.Again("Resource temporarily unavailable")
 
     def updateQueue(self):  # noqa: N802 - SCOOP's name
         if self.slow and not self.waits:
@@ -60,8 +71,8 @@ class _Queue:
                 return
 
 
-def _fake_scoop(monkeypatch, size, lose=(), slow=False):
-    queue = _Queue(slow)
+def _fake_scoop(monkeypatch, size, lose=(), slow=False, broker_gone=False):
+    queue = _Queue(slow, broker_gone)
 
     def submit(func, item):
         future = _Future(func, item, lost=item in lose)
@@ -74,6 +85,7 @@ def _fake_scoop(monkeypatch, size, lose=(), slow=False):
     monkeypatch.setattr(futures, "submit", submit)
     monkeypatch.setattr(parallel, "_ON_OUR_OWN", [])
     monkeypatch.setattr(parallel, "_ABANDONED", [])
+    monkeypatch.setattr(parallel, "_SENDS_BOUNDED", [])
     return queue
 
 
@@ -113,7 +125,7 @@ def test_lost_results_are_played_here_and_later_generations_too(monkeypatch, cap
     results = parallel.scoop_map(lambda x: -x, list(range(10)))
     assert results == [-i for i in range(10)]
     err = capsys.readouterr().err
-    assert "SCOOP: 1 evaluation tasks gave no result for" in err
+    assert "SCOOP: 1 evaluation tasks lost, no result for" in err
     assert "this process plays them, and every later generation, itself" in err
     assert parallel._ON_OUR_OWN
     sent = len(queue.sent)
@@ -150,3 +162,14 @@ def test_at_the_end_this_process_plays_what_the_workers_have_not_begun(monkeypat
     from_workers = [f for f in queue.sent if f._ended() and f not in parallel._ABANDONED]
     assert len(from_workers) == 2  # two workers, one task each
     assert len(parallel._ABANDONED) == len(queue.sent) - 2
+
+
+def test_a_broker_that_takes_nothing_costs_the_generation_not_the_run(monkeypatch, capsys):
+    # sends are bounded (a send to an ended broker would block for ever), and a send
+    # that times out makes this process play the generation and every later one
+    queue = _fake_scoop(monkeypatch, size=2, broker_gone=True)
+    assert parallel.scoop_map(lambda x: x * 3, list(range(5))) == [0, 3, 6, 9, 12]
+    assert queue.socket.socket.options[zmq.SNDTIMEO] == parallel.SEND_TIMEOUT_MS
+    assert "SCOOP: the broker took no task for 10 s" in capsys.readouterr().err
+    assert parallel._ON_OUR_OWN
+    assert parallel.scoop_map(lambda x: x - 1, [4, 5]) == [3, 4]
