@@ -20,10 +20,23 @@ STALL_SECONDS = 600.0
 20 times as long as this process's longest task) has lost them: this process
 plays the missing tasks itself. ``SOLDIER_DEAP_SCOOP_STALL`` (seconds) replaces it."""
 
-_ON_OUR_OWN = []  # not empty once SCOOP lost results: every later generation plays here
-
 IN_FLIGHT = 2
 """Tasks queued at each SCOOP worker at once: one to play, one ready behind it."""
+
+CHUNKS_PER_WORKER = 8
+"""Evaluation tasks a generation per worker: enough that the last ones to finish are short."""
+
+DEAD_CHECK_SECONDS = 2.0
+"""Under SCOOP, after this long without a result the root checks that its local workers live."""
+
+SEND_TIMEOUT_MS = 10_000
+"""Under SCOOP, a send to the broker that blocks this long means the broker is gone."""
+
+# What this process has learnt about SCOOP (one run per process; each list empty or one item)
+_ON_OUR_OWN = []  # not empty once SCOOP lost results: every later generation plays here
+_ABANDONED = []  # futures whose tasks this process played itself: deleted once they end
+_LOCAL_WORKERS = []  # the local SCOOP workers alive at the first call: their process ids
+_SENDS_BOUNDED = []  # not empty once sends to the broker are bounded
 
 
 def scoop_running():
@@ -63,10 +76,6 @@ def _init_pool_worker():
     # Ctrl-C reaches the pool's processes too: the run saves itself and ends the pool
     # (its closer), so a worker's KeyboardInterrupt would only print a traceback.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-CHUNKS_PER_WORKER = 8
-"""Evaluation tasks a generation per worker: enough that the last ones to finish are short."""
 
 
 def chunks_for(workers):
@@ -182,17 +191,14 @@ def _stall_seconds():
     return value
 
 
-_ABANDONED = []  # futures whose tasks this process played itself: deleted once they end
-
-
-DEAD_CHECK_SECONDS = 2.0
-"""Under SCOOP, after this long without a result the root checks that its local workers live."""
-
-_LOCAL_WORKERS = []  # the local SCOOP workers alive at the first call: their process ids
+def _note_local_workers():
+    # once: the workers _a_local_worker_ended compares with (a scan of /proc)
+    if not _LOCAL_WORKERS:
+        _LOCAL_WORKERS.append(set(_scoop_siblings(os.getppid(), living=True)))
 
 
 def _a_local_worker_ended():
-    """Whether a SCOOP worker on this host that lived at the first call has ended since.
+    """Whether a SCOOP worker on this host noted at the first call has ended since.
 
     SCOOP's workers on this host are the root's siblings (children of its
     ``scoop.launch`` process); a worker that died (killed, or SCOOP's own
@@ -200,10 +206,8 @@ def _a_local_worker_ended():
     is gone or a zombie. Workers on other hosts are not seen: for them the stall
     time stays the only guard. Linux only (``/proc``); elsewhere always False.
     """
-    alive = set(_scoop_siblings(os.getppid(), living=True))
-    if not _LOCAL_WORKERS:
-        _LOCAL_WORKERS.append(alive)
-    return bool(_LOCAL_WORKERS[0] - alive)
+    _note_local_workers()
+    return bool(_LOCAL_WORKERS[0] - set(_scoop_siblings(os.getppid(), living=True)))
 
 
 def _forget_abandoned():
@@ -224,21 +228,23 @@ def scoop_map(func, items):
     the same). A fixed half each left a core idle for up to half a generation
     when the halves differed. When no result has come for
     :func:`_stall_seconds` (or 20 times as long as this process took for a
-    task, if longer) while this process has nothing left to play, the results
-    are lost (a worker died, or SCOOP's
-    broker dropped a message: soravux/scoop#14): this process plays the
-    missing tasks itself, says so on stderr, and plays every later generation
-    itself too. Every task's result is fixed by its battles' seeds, so the run
-    goes on exactly as it would have, whoever plays what. A Ctrl-C is handled
-    by the run (see :func:`_interrupt_once`). Returns the results in the order
-    of ``items``.
+    task, if longer) while this process has nothing left to play, or at once
+    when a worker on this host has ended, the results are lost (a worker died,
+    or SCOOP's broker dropped a message: soravux/scoop#14): this process plays
+    the missing tasks itself, says so on stderr, and plays every later
+    generation itself too; so does a send to a broker that has ended, which
+    times out after :data:`SEND_TIMEOUT_MS`. Every task's result is fixed by
+    its battles' seeds, so the run goes on exactly as it would have, whoever
+    plays what. A Ctrl-C is handled by the run (see :func:`_interrupt_once`).
+    Returns the results in the order of ``items``.
     """
+    import zmq
     from scoop import _control as control
     from scoop import futures
 
     _interrupt_point()
     _forget_abandoned()
-    _a_local_worker_ended()  # the first call notes the local workers
+    _note_local_workers()
     if not isinstance(items, Sequence):
         items = list(items)  # a sequence is read an item at a time: it may make them lazily
     if _ON_OUR_OWN:
@@ -246,7 +252,7 @@ def scoop_map(func, items):
     _bounded_sends(control.execQueue)
     try:
         return _shared_out(func, items, control.execQueue, futures)
-    except _zmq_errors() as error:
+    except zmq.error.ZMQError as error:
         # SCOOP's broker is gone (seen: it ended with a worker that had raised
         # "'set' object has no attribute 'sendResultBack'"): nothing sent can come back
         print(
@@ -260,10 +266,6 @@ def scoop_map(func, items):
         return [func(item) for item in items]
 
 
-SEND_TIMEOUT_MS = 10_000
-"""Under SCOOP, a send to the broker that blocks this long means the broker is gone."""
-
-
 def _bounded_sends(queue):
     # A send to a broker that has ended blocks for ever (ZMQ DEALER without a peer), and
     # the stall guard never runs: bound it, once, on SCOOP's task socket.
@@ -275,17 +277,6 @@ def _bounded_sends(queue):
     _SENDS_BOUNDED.append(True)
 
 
-_SENDS_BOUNDED = []
-
-
-def _zmq_errors():
-    try:
-        import zmq
-    except ImportError:  # pragma: no cover - SCOOP needs pyzmq
-        return ()
-    return (zmq.error.ZMQError,)
-
-
 def _shared_out(func, items, queue, futures):
     """:func:`scoop_map`'s sharing of ``items`` between this process and the workers."""
     results = [None] * len(items)
@@ -293,6 +284,7 @@ def _shared_out(func, items, queue, futures):
     depth = IN_FLIGHT * max(0, scoop_workers() - 1)
     playing = max(1, scoop_workers() - 1)  # tasks the workers are likely playing at the end
     pending = {}  # future -> index
+    stall = _stall_seconds()
     longest, last, ended = 0.0, time.monotonic(), False
     with _one_engine_thread():  # a worker's core is busy with its own tasks
         while front < back or pending:
@@ -325,7 +317,7 @@ def _shared_out(func, items, queue, futures):
                 future._delete()  # else SCOOP keeps every finished future of the run
             if done or front < back or len(pending) > playing:
                 last = time.monotonic()
-            elif time.monotonic() - last > max(_stall_seconds(), 20 * longest):
+            elif time.monotonic() - last > max(stall, 20 * longest):
                 break
             elif time.monotonic() - last > DEAD_CHECK_SECONDS and _a_local_worker_ended():
                 ended = True  # no need to wait out the stall time for a result that cannot come
@@ -334,7 +326,7 @@ def _shared_out(func, items, queue, futures):
         why = (
             "a SCOOP worker on this host ended"
             if ended
-            else f"no result for {max(_stall_seconds(), 20 * longest):.0f} s (a worker lost?)"
+            else f"no result for {max(stall, 20 * longest):.0f} s (a worker lost?)"
         )
         print(
             f"SCOOP: {len(pending)} evaluation tasks lost, {why}: this process plays them,"
