@@ -39,8 +39,9 @@ class Action(IntEnum):
     """The action a run of the program chose (RULES section 5).
 
     ``MOVE_TO_CELL`` is the typed set's MOVE_TO(cell): one path step to a given
-    cell. The module's constants below are the same numbers as plain ``int``
-    values, which the numba kernels compare with.
+    cell. ``SNEAK_UP`` is the ``typed-sneak`` set's step towards the enemy out of
+    its sight (``docs/programs.md``). The module's constants below are the same
+    numbers as plain ``int`` values, which the numba kernels compare with.
     """
 
     NOTHING = 0
@@ -53,6 +54,7 @@ class Action(IntEnum):
     MOVE_TO_IHB = 7
     MOVE_TO_IWG = 8
     MOVE_TO_CELL = 9
+    SNEAK_UP = 10
 
 
 NOTHING = int(Action.NOTHING)
@@ -65,6 +67,7 @@ SHOOT = int(Action.SHOOT)
 MOVE_TO_IHB = int(Action.MOVE_TO_IHB)
 MOVE_TO_IWG = int(Action.MOVE_TO_IWG)
 MOVE_TO_CELL = int(Action.MOVE_TO_CELL)
+SNEAK_UP = int(Action.SNEAK_UP)
 
 ACTION_NAMES = tuple(action.name for action in Action)
 """The actions' names, by number."""

@@ -22,7 +22,7 @@ import numpy as np
 from ..codes import DX, DY, FLOOR, SIZE
 from .maps import DEFAULT_MAP, interior_walls, legal_step, load_map, parse_map, segments_clear
 
-TABLE_VERSION = 1
+TABLE_VERSION = 2
 """Bumped whenever a table's meaning or layout changes; old cache files are then rebuilt."""
 
 RAY_STEPS = 20
@@ -44,6 +44,7 @@ TABLE_DTYPES = {
     "path_len": np.int16,
     "next_step": np.int8,
     "safe_cell": np.int16,
+    "sneak_step": np.int8,
     "hidden_start": np.int32,
     "hidden_cells": np.int16,
 }
@@ -132,6 +133,48 @@ def _path_tables(step_to, n):
     return path_len, next_step
 
 
+def _sneak_steps(sees, step_to, next_step):
+    # One breadth-first search a (bad cell, facing) pair, all bad cells of a facing at
+    # once, as in _path_tables: from the bad cell outwards through the cells it does
+    # not see (moves are symmetric, so distances from it are distances to it).
+    n = step_to.shape[0]
+    cells = np.arange(n)
+    sneak = np.zeros((n, 8, n), dtype=np.int8)
+    for f in range(8):
+        allowed = ~sees[f]
+        allowed[cells, cells] = True
+        dist = np.full((n, n), -1, dtype=np.int16)
+        dist[cells, cells] = 0
+        frontier = np.eye(n, dtype=bool)
+        level = 0
+        while frontier.any():
+            level += 1
+            reached = np.zeros((n, n), dtype=bool)
+            for d in range(8):
+                nb = step_to[:, d]
+                ok = nb >= 0
+                reached[:, ok] |= frontier[:, nb[ok]]
+            frontier = reached & allowed & (dist < 0)
+            dist[frontier] = level
+        # the first step: the neighbour nearest the bad cell by such a path, the lowest
+        # direction among equals; my own cell may be seen (the path is the rest of it)
+        best = np.full((n, n), np.iinfo(np.int16).max, dtype=np.int16)
+        step = np.zeros((n, n), dtype=np.int8)
+        for d in range(8):
+            nb = step_to[:, d]
+            ok = nb >= 0
+            value = np.full((n, n), -1, dtype=np.int16)
+            value[:, ok] = dist[:, nb[ok]]
+            better = (value >= 0) & (value < best)
+            step[better] = d + 1
+            best[better] = value[better]
+        step[cells, cells] = 0
+        none = step == 0
+        step[none] = next_step.T[none]  # no hidden path: the step MOVE_TO would make
+        sneak[:, f, :] = step
+    return sneak
+
+
 def _safe_cells(los, xs, ys):
     n = len(xs)
     safe = np.full((n, n), -1, dtype=np.int16)
@@ -155,6 +198,7 @@ def build_tables(game_map):
     ``los bool [n,n]``, ``sees bool [8,n,n]``, ``toward int8 [n,n]``,
     ``wall_dist int8 [n,8]``, ``ray_cell int16 [n,8,20]``, ``step_to int16 [n,8]``,
     ``path_len int16 [n,n]``, ``next_step int8 [n,n]``, ``safe_cell int16 [n,n]``,
+    ``sneak_step int8 [n,8,n]``,
     ``hidden_start int32 [n+1]``, ``hidden_cells int16 [total]``. See :class:`Arena`.
     """
     grid = np.asarray(game_map.grid)
@@ -200,6 +244,7 @@ def build_tables(game_map):
         "path_len": path_len,
         "next_step": next_step,
         "safe_cell": _safe_cells(los, xs, ys),
+        "sneak_step": _sneak_steps(sees, step_to, next_step),
         "hidden_start": np.concatenate([[0], np.cumsum(counts)]),
         "hidden_cells": np.nonzero(hidden)[1],
     }
@@ -236,6 +281,10 @@ class Arena:
     - ``path_len`` int16 [n,n]: fewest legal moves; ``next_step`` int8 [n,n]: the
       lowest direction of a first step of a shortest path, 0 when ``a == b``.
     - ``safe_cell`` int16 [n,n] ``[my, enemy]``: PUSH SAFE POSITION's cell, or -1.
+    - ``sneak_step`` int8 [n,8,n] ``[enemy, its facing - 1, my]``: the direction of
+      SNEAK_UP's step (``docs/programs.md``): the lowest direction of a first step of a
+      shortest path of legal moves to the enemy's cell whose cells, but mine and its,
+      the enemy does not see; where there is none, ``next_step[my, enemy]``; 0 on it.
     - ``hidden_start`` int32 [n+1], ``hidden_cells`` int16 [total]: CSR lists of the
       cells ``c != b`` without line of sight to ``b``, in index order.
     """

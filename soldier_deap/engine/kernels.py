@@ -171,7 +171,7 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
     code = prog.code.reshape(prog.code.size)  # flat, C order: row pc is code[4 * pc : 4 * pc + 4]
     cell_xy, sees, toward, wall_dist = tab.cell_xy, tab.sees, tab.toward, tab.wall_dist
     ray_cell, step_to, next_step = tab.ray_cell, tab.step_to, tab.next_step
-    safe_cell = tab.safe_cell
+    safe_cell, sneak_step = tab.safe_cell, tab.sneak_step
     hidden_start, hidden_cells, looks = tab.hidden_start, tab.hidden_cells, tab.looks
     steps = rl.steps
     n = cell_xy.shape[0]
@@ -412,6 +412,11 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                 target = np.int64(step_to[gcell, (gface - 1 + turn) & 7])
             elif action == codes.UNDO_MOVE:
                 target = last_left
+            elif action == codes.SNEAK_UP:
+                if seen:  # R2 (regs[2]) is read-only: the enemy's facing as last seen
+                    d = np.int64(sneak_step[ecell, np.int64(regs[2]) - 1, gcell])
+                    if d > 0:
+                        target = np.int64(step_to[gcell, d - 1])
             elif action >= codes.MOVE_TO_IHB:
                 dest = acell
                 if action == codes.MOVE_TO_IHB:

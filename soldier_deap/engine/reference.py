@@ -13,6 +13,8 @@ is part of the rules here (``docs/engine.md``):
    soldier's; a shooter that cannot see its target draws nothing.
 """
 
+from collections import deque
+
 from deap import gp
 
 from soldier_deap import codes, scores
@@ -70,6 +72,8 @@ class Battle:
         self.unseen_shot = None  # BattleRecord.unseen_shot, once the fight has opened
         self.adfs = ()
         self.gene = 0
+        # SNEAK_UP's distances, for the enemy's cell and facing they were found for
+        self._sneak_key, self._sneak_dist = None, {}
         self.good, self.bad = self._place()
 
     def _place(self):
@@ -141,6 +145,41 @@ class Battle:
             return codes.NO_CELL
         return int(self.arena.safe_cell[self.good.cell, self.good.enemy_cell])
 
+    def sneak_direction(self):
+        """SNEAK_UP's direction (1..8), or 0 for no step (``docs/programs.md``).
+
+        A first step of a shortest path of legal moves to the enemy's cell as last seen
+        whose cells, but mine and its, it does not see from there with its facing as
+        last seen (``R2``); the lowest direction among equals. Where there is no such
+        path, MOVE_TO(ENEMY_POSITION)'s step. No step before the enemy is seen.
+        """
+        good, arena = self.good, self.arena
+        enemy = good.enemy_cell
+        if enemy == codes.NO_CELL or enemy == good.cell:
+            return 0
+        facing = int(good.registers[2])
+        key = (enemy, facing)
+        if self._sneak_key != key:
+            # distances from the enemy's cell through the cells it does not see
+            # (a move is legal both ways, so they are distances to it as well)
+            dist, queue = {enemy: 0}, deque([enemy])
+            while queue:
+                c = queue.popleft()
+                for d in range(8):
+                    nb = int(arena.step_to[c, d])
+                    if nb >= 0 and nb not in dist and not arena.sees[facing - 1, enemy, nb]:
+                        dist[nb] = dist[c] + 1
+                        queue.append(nb)
+            self._sneak_key, self._sneak_dist = key, dist
+        best, direction = None, 0
+        for d in range(1, 9):
+            nb = int(arena.step_to[good.cell, d - 1])
+            if nb >= 0 and nb in self._sneak_dist and (best is None or self._sneak_dist[nb] < best):
+                best, direction = self._sneak_dist[nb], d
+        if direction == 0:
+            direction = int(arena.next_step[good.cell, enemy])
+        return direction
+
     def enemy_last_seen(self):
         """The enemy's cell when last seen, or no cell."""
         return self.good.enemy_cell
@@ -199,6 +238,11 @@ class Battle:
             if cell == codes.NO_CELL or cell == good.cell:
                 return codes.NO_CELL
             direction = int(arena.next_step[good.cell, cell])
+            target = int(arena.step_to[good.cell, direction - 1])
+        elif action == codes.SNEAK_UP:
+            direction = self.sneak_direction()
+            if direction == 0:
+                return codes.NO_CELL
             target = int(arena.step_to[good.cell, direction - 1])
         else:
             return codes.NO_CELL

@@ -51,6 +51,7 @@ PRESETS = {
 
 SET_PRESETS = {
     ("strong", "typed"): {"cases": "approach", "curriculum": 300, "curriculum_floor": 0.0},
+    ("strong", "typed-sneak"): {"cases": "approach", "curriculum": 300, "curriculum_floor": 0.0},
 }
 """(preset, set) -> the settings that preset changes for that primitive set."""
 

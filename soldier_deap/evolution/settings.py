@@ -71,7 +71,7 @@ class RunSettings:
     """
 
     # -- the search: what ``preset`` fills when left None (:func:`.options.resolve_preset`)
-    set_name: str = _field("stack", choices=("plain", "stack", "typed"))
+    set_name: str = _field("stack", choices=("plain", "stack", "typed", "typed-sneak"))
     """Primitive set (``--set``)."""
     preset: str = _field(DEFAULT_PRESET, choices=sorted(PRESETS))
     """Named search settings (:mod:`.presets`) that fill the fields left ``None``."""

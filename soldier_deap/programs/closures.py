@@ -285,6 +285,7 @@ SHOOT = _action("SHOOT", codes.SHOOT)
 MOVE_TO_IHB = _action("MOVE_TO_IHB", codes.MOVE_TO_IHB)
 MOVE_TO_IWG = _action("MOVE_TO_IWG", codes.MOVE_TO_IWG)
 NOTHING = _action("NOTHING", codes.NOTHING)
+SNEAK_UP = _action("SNEAK_UP", codes.SNEAK_UP)
 
 # -- the strongly typed set's own nodes (booleans and cells) ------------------
 

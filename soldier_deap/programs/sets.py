@@ -239,6 +239,10 @@ TYPED_NODES = {
     "TARGET_POSITION": ((Direction, Distance), _C),
 }
 
+TYPED_SNEAK_NODES = {**TYPED_NODES, "SNEAK_UP": ((), _A)}
+"""The typed set and SNEAK_UP (``docs/programs.md``): registered after the typed set's
+nodes, so it is a set of its own and the typed set's seeds make what they made."""
+
 ADF_NAMES = ("ADF1", "ADF2", "ADF3", "ADF4")
 
 
@@ -295,12 +299,22 @@ def make_typed_set(rules=DEFAULT_RULES):
     return _build("typed", TYPED_NODES, Action, rules)
 
 
-PRIMITIVE_SETS = {"plain": make_plain_set, "stack": make_stack_set, "typed": make_typed_set}
+def make_typed_sneak_set(rules=DEFAULT_RULES):
+    """Return a new ``typed-sneak`` set: the typed set and the action SNEAK_UP."""
+    return _build("typed-sneak", TYPED_SNEAK_NODES, Action, rules)
+
+
+PRIMITIVE_SETS = {
+    "plain": make_plain_set,
+    "stack": make_stack_set,
+    "typed": make_typed_set,
+    "typed-sneak": make_typed_sneak_set,
+}
 """Registry of primitive set factories by name."""
 
 
 def make_pset(name, rules=DEFAULT_RULES):
-    """Return a new primitive set by registry name (``plain``, ``stack`` or ``typed``)."""
+    """Return a new primitive set by registry name (``plain``, ``stack``, ``typed``...)."""
     try:
         factory = PRIMITIVE_SETS[name]
     except KeyError:

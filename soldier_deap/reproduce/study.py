@@ -149,6 +149,11 @@ CONFIGS = {
         " curriculum",
         _strong("--set", "typed", *_APPROACH_RANGE),
     ),
+    "strong-sneak-approach-range": (
+        "the typed set's defaults with the `typed-sneak` set (the typed set and SNEAK_UP, a"
+        " step towards the enemy out of its sight)",
+        _strong("--set", "typed-sneak", *_APPROACH_RANGE),
+    ),
     "strong-polish": (
         "the `strong` preset, the best program polished every 100 generations (every guard"
         " edit of its actions raced on common battles, the winner kept)",

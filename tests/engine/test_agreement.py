@@ -94,7 +94,28 @@ TYPED_TREES = [
     "MOVE_FORWARD))), 0.0, 0.0, 0.0, 0.0)",
 ]
 
-HAND_TREES = {"plain": PLAIN_TREES, "stack": STACK_TREES, "typed": TYPED_TREES}
+SNEAK_TREES = [
+    # typed_stalker, walking up by SNEAK_UP
+    "RETURN(IF(GTZ(ADD(ADD(TURN_LEFT, TURN_LEFT), ADD(TURN_LEFT, TURN_LEFT))), DO_TWO(0, "
+    "TURN_TO(ENEMY_POSITION), IF(OR(WE_SEE_EACH_OTHER, I_HAVE_HURT_IT), SHOOT, "
+    "IF(GTZ(SUBTRACT(DISTANCE_TO(ENEMY_POSITION), 1.5)), SNEAK_UP, SHOOT))), IF(I_HAVE_SEEN_IT, "
+    "SNEAK_UP, IF(GTZ(SUBTRACT(DISTANCE_TO_IWG, 1.5)), MOVE_TO_IWG, DO_THREE(0, TURN_RIGHT, "
+    "PUSH_TARGET_POSITION(1, 19), MOVE_TO_IWG)))), 0.0, 0.0, 0.0, 0.0)",
+    # sneaks before it has seen the enemy (no move), and shoots blind now and then, so
+    # the enemy turns and the facing it is known by changes
+    "RETURN(IF(I_CAN_SEE_IT, IF(CLOSE(ENEMY_POSITION), SHOOT, SNEAK_UP), IF(I_HAVE_SEEN_IT, "
+    "DO_TWO(1, TURN_RIGHT, IFGTZ(SUBTRACT(MY_Y_POS, 9.5), SHOOT, SNEAK_UP)), DO_TWO(0, "
+    "TURN_LEFT, IF(I_CAN_SEE_IT, SNEAK_UP, IF(X_GT(10), MOVE_FORWARD, IF(Y_GT(10), SNEAK_UP, "
+    "MOVE_TO(TARGET_POSITION(0, 9)))))))), 0.0, 0.0, 0.0, 0.0)",
+]
+
+HAND_TREES = {
+    "plain": PLAIN_TREES,
+    "stack": STACK_TREES,
+    "typed": TYPED_TREES,
+    "typed-sneak": SNEAK_TREES,
+}
+INCLUDED = {"stack": PLAIN_TREES, "typed-sneak": TYPED_TREES}  # trees of a set in another
 
 
 def parse(line, pset):
@@ -120,7 +141,7 @@ def assert_same(expected, got, label=""):
 
 
 MAPS = shipped_maps()
-SET_NAMES = ("plain", "stack", "typed")
+SET_NAMES = ("plain", "stack", "typed", "typed-sneak")
 SEED_OF = {(s, m): 10 * i + j for i, s in enumerate(SET_NAMES) for j, m in enumerate(MAPS)}
 ODD_RULES = Rules(
     steps=30,
@@ -170,7 +191,7 @@ def test_random_trees_odd_rules(set_name):
 def test_hand_trees_cover_every_node():
     for set_name, lines in HAND_TREES.items():
         pset = sets.get_pset(set_name)
-        lines = lines + PLAIN_TREES if set_name == "stack" else lines  # plain trees are stack trees
+        lines = lines + INCLUDED.get(set_name, [])
         used = {node.name for line in lines for node in parse(line, pset)}
         missing = set(pset.nodes) - used
         assert not missing, f"{set_name} hand trees never use {sorted(missing)}"

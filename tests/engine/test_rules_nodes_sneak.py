@@ -1,0 +1,82 @@
+"""The reference engine against ``docs/programs.md``: SNEAK_UP, the ``typed-sneak`` set's node.
+
+SNEAK_UP steps towards the enemy's cell as last seen along a shortest path of legal
+moves whose cells, but the soldier's own and the enemy's, the enemy does not see from
+there with its facing as last seen; where there is none, it steps as
+MOVE_TO(ENEMY_POSITION); before the enemy is seen it does not move.
+"""
+
+from .situations import NEVER_HIT, E, N, S, W, scene, xy
+
+# b (5,2) faces south; g (9,3) is outside its cone (76 degrees off its facing) and sees
+# it facing west. The straight walk to b passes (7,3), 63 degrees off b's facing: seen.
+FLANK = """
+..........
+....b.....
+........g.
+..........
+.#........
+"""
+
+# A corridor: b sees every cell of it, and it is the only way to b: no hidden path.
+CORRIDOR = """
+b....g
+#####.
+......
+"""
+
+SET = "typed-sneak"
+
+
+def _walk(main, bad_facing=S, steps=8):
+    b = scene(FLANK, good=W, bad=bad_facing, main=main, pset=SET, rules=NEVER_HIT)
+    cells = []
+    for _ in range(steps):
+        b.step()
+        cells.append(b.good.cell)
+        if b.arena.distance(b.good.cell, b.bad.cell) < 1.5:
+            break
+    return b, cells
+
+
+def _seen_by_bad(b, cell, facing):
+    return bool(b.arena.sees[facing - 1, b.bad.cell, cell])
+
+
+def test_sneak_up_walks_to_the_enemy_out_of_its_sight():
+    b, straight = _walk("MOVE_TO(ENEMY_POSITION)")
+    assert not _seen_by_bad(b, b.marks["g"], S) and b.good.registers[2] == float(S)
+    assert any(_seen_by_bad(b, c, S) for c in straight), "the straight walk must cross the cone"
+    b, sneak = _walk("SNEAK_UP")
+    assert [xy(b, c) for c in sneak] == [(8, 3), (7, 2), (6, 2)]  # W first: the lowest direction
+    assert not any(_seen_by_bad(b, c, S) for c in sneak)
+    assert len(sneak) == len(straight)  # no longer than the straight walk here
+
+
+def test_sneak_up_does_not_move_before_the_enemy_is_seen():
+    b = scene(FLANK, good=E, bad=S, main="SNEAK_UP", pset=SET, rules=NEVER_HIT)
+    event = b.step()
+    assert not b.good.seen and not event["moved"] and b.good.cell == b.marks["g"]
+
+
+def test_sneak_up_reads_the_facing_as_last_seen():
+    # seen facing south; then the enemy turns north unseen: the walk still avoids the
+    # southern cone it knows of, not the one it cannot know
+    b = scene(FLANK, good=W, bad=S, main="SNEAK_UP", pset=SET, rules=NEVER_HIT)
+    b.good.facing = W
+    b.look()
+    b.bad.facing = N
+    b.good.facing = E  # looks away: its start-of-run look sees nothing
+    walk = []
+    for _ in range(2):
+        b.step()
+        walk.append(xy(b, b.good.cell))
+    assert b.good.registers[2] == float(S)
+    assert walk == [(8, 3), (7, 2)]  # had it seen it facing north: (8, 4), (7, 4)
+
+
+def test_sneak_up_steps_as_move_to_where_no_hidden_path_exists():
+    for main in ("SNEAK_UP", "MOVE_TO(ENEMY_POSITION)"):
+        b = scene(CORRIDOR, good=W, bad=E, main=main, pset=SET, rules=NEVER_HIT)
+        b.step()
+        assert xy(b, b.good.cell) == (5, 1), main
