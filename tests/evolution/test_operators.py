@@ -219,7 +219,7 @@ def test_crossover_is_the_textbook_one_with_the_same_draws(set_name):
         population[step % 40] = ours[step % 2]
     operators._KNOWN_HEIGHTS.clear()
     # the typed set's random trees hold few ADF calls (a dozen in 40 trees)
-    assert repaired > 0 or set_name == "typed"
+    assert repaired > 0 or set_name in ("typed", "typed-sneak")
 
 
 @pytest.mark.parametrize("set_name", sorted(sets.PRIMITIVE_SETS))
