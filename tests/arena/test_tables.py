@@ -365,6 +365,58 @@ def test_safe_cell_brute_force(arena):
         assert arena.safe_cell[my, enemy] == brute_safe(arena, my, enemy), (my, enemy)
 
 
+def brute_hidden_dist(arena, enemy, facing):
+    """Moves to ``enemy`` through cells it does not see, by relaxation to a fixed point."""
+    hidden = [c == enemy or not arena.sees[facing - 1, enemy, c] for c in range(arena.n)]
+    dist = {enemy: 0}
+    changed = True
+    while changed:
+        changed = False
+        for c in range(arena.n):
+            if not hidden[c]:
+                continue
+            for d in range(8):
+                nb = int(arena.step_to[c, d])
+                if nb in dist and dist[nb] + 1 < dist.get(c, arena.n + 1):
+                    dist[c] = dist[nb] + 1
+                    changed = True
+    return dist
+
+
+def brute_sneak(arena, dist, enemy, my):
+    """SNEAK_UP's direction from ``my`` given :func:`brute_hidden_dist`'s ``dist``, or None."""
+    if my == enemy:
+        return 0
+    options = [(dist[nb], d + 1) for d in range(8)
+               if (nb := int(arena.step_to[my, d])) >= 0 and nb in dist]  # fmt: skip
+    return min(options)[1] if options else None
+
+
+def test_sneak_step_brute_force(arena):
+    rng = random.Random(17)
+    walked = 0
+    for _ in range(40):
+        enemy, facing = rng.randrange(arena.n), rng.randrange(1, 9)
+        dist = brute_hidden_dist(arena, enemy, facing)
+        for my in rng.sample(range(arena.n), 5) + [enemy]:
+            direction = brute_sneak(arena, dist, enemy, my)
+            expected = int(arena.next_step[my, enemy]) if direction is None else direction
+            assert arena.sneak_step[enemy, facing - 1, my] == expected, (enemy, facing, my)
+            if direction is None or my == enemy:
+                continue
+            # with a hidden way in, the steps follow it to the enemy, unseen, one move nearer
+            # at a time
+            here, path = my, []
+            while here != enemy:
+                here = int(arena.step_to[here, arena.sneak_step[enemy, facing - 1, here] - 1])
+                path.append(here)
+            assert len(path) == min(dist[int(arena.step_to[my, d])] for d in range(8)
+                                    if int(arena.step_to[my, d]) in dist) + 1  # fmt: skip
+            assert not any(arena.sees[facing - 1, enemy, c] for c in path[:-1])
+            walked += 1
+    assert walked > 50
+
+
 def test_hidden_lists(arena):
     start, cells = arena.hidden_start, arena.hidden_cells
     assert start[0] == 0 and start[-1] == len(cells) and (np.diff(start) >= 0).all()
