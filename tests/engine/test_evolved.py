@@ -20,14 +20,14 @@ from tests.engine.test_agreement import assert_same, parse, reference, size
 
 @functools.cache
 def evolved(set_name):
-    """The population after a few generations of a short seeded run (stack or typed set)."""
+    """The population after a few generations of a short seeded run of set ``set_name``."""
     toolbox = make_toolbox(GPConfig(set_name=set_name, battles=size(20, 6)), get_arena(), seed=3)
     state = new_state(toolbox, size(60, 16), 3)
     eaSoldier(state, toolbox, size(6, 2))
     return toolbox.pset, state.population
 
 
-@pytest.mark.parametrize("set_name", ["stack", "typed"])
+@pytest.mark.parametrize("set_name", ["stack", "typed", "typed-sneak"])
 def test_evolved_programs_agree_with_the_reference_engine(set_name):
     pset, population = evolved(set_name)
     arena = get_arena()
