@@ -1,0 +1,91 @@
+"""In the battles the enemy opens, what the soldier knew and did.
+
+    python experiments/shot_first.py runs/sneak2/strong-sneak-approach-range/seed-501/best.txt
+
+plays test battles of a behaviour in the reference engine, each to its opening (the
+first aimed shot, ``soldier_deap.review.engagements``), and sorts the battles the enemy
+opened (it shot at a soldier that did not shoot at it) by what the soldier knew then:
+whether it had seen the enemy, whether ``R2`` held the enemy's facing, whether it had
+fired a blind shot (the enemy turns to every shot it hears, RULES 6), whether it faced
+the enemy, and whether a ``SNEAK_UP`` step had taken it into the cone it knew of (the
+step ``MOVE_TO`` makes where no hidden way in exists). ``docs/quality.md`` (session 13)
+quotes its counts.
+"""
+
+import argparse
+import sys
+from collections import Counter
+
+from deap import gp
+
+from soldier_deap import codes, rng
+from soldier_deap.arena import DEFAULT_MAP, get_arena
+from soldier_deap.argtypes import non_negative_int, positive_int
+from soldier_deap.engine.reference import Battle
+from soldier_deap.programs.files import load_behaviour
+from soldier_deap.programs.sets import get_pset
+from soldier_deap.rules import DEFAULT_RULES
+
+
+def why_shot_first(behaviour, arena, seed=0, battles=1000, rules=DEFAULT_RULES):
+    """Count the openings of ``battles`` test battles; return a ``Counter`` of reasons (str)."""
+    pset = get_pset(behaviour.set_name, rules)
+    programs = [gp.compile(tree, pset) for tree in behaviour.trees]
+    counts = Counter()
+    for index in range(rng.TEST_FIRST_BATTLE, rng.TEST_FIRST_BATTLE + battles):
+        battle = Battle(programs, arena, rules, seed, index)
+        good = battle.good
+        blind = into_cone = False
+        reason = "no opening"
+        while battle.t < rules.steps and good.health < codes.DEAD:
+            event = battle.step()
+            blind = blind or (event["good_shot"] and not event["good_aimed"])
+            if event["good_aimed"] or event["bad_shot"]:
+                if event["good_aimed"]:
+                    reason = "the soldier shot first, or both at once"
+                elif not good.seen:
+                    reason = "enemy first: never saw it"
+                else:
+                    known = int(good.registers[2]) == event["bad"][2]
+                    reason = "enemy first: had seen it, " + ", ".join(
+                        ("R2 right" if known else "R2 stale",
+                         "a blind shot before" if blind else "no blind shot",
+                         "sees it" if event["good_sees"] else "facing away",
+                         "a SNEAK_UP step into the known cone" if into_cone
+                         else "no SNEAK_UP step into the known cone")
+                    )  # fmt: skip
+                break
+            if event["action"] == "SNEAK_UP" and event["moved"] and good.seen:
+                facing = int(good.registers[2])
+                into_cone = into_cone or bool(arena.sees[facing - 1, good.enemy_cell, good.cell])
+            if battle.bad.health >= codes.DEAD:
+                break
+        counts[reason] += 1
+    return counts
+
+
+def main(argv=None):
+    """Print the reasons' table for ``argv``'s behaviour; return the exit status."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("behaviour", help="a behaviour file, or a shipped example name")
+    parser.add_argument(
+        "--battles", type=positive_int, default=1000, help="test battles (default 1000)"
+    )
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="test seed (default 0)")
+    parser.add_argument("--map", default=DEFAULT_MAP, help=f"map (default {DEFAULT_MAP})")
+    args = parser.parse_args(argv)
+    try:
+        behaviour = load_behaviour(args.behaviour)
+        arena = get_arena(args.map)
+    except (OSError, ValueError) as error:
+        print(f"shot_first.py: error: {error}", file=sys.stderr)
+        return 2
+    counts = why_shot_first(behaviour, arena, args.seed, args.battles)
+    print("| battles | opening |\n|---|---|")
+    for reason, count in counts.most_common():
+        print(f"| {count} | {reason} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
