@@ -16,51 +16,48 @@ import argparse
 import sys
 from collections import Counter
 
-from deap import gp
-
-from soldier_deap import codes, rng
+from soldier_deap import rng
 from soldier_deap.arena import DEFAULT_MAP, get_arena
 from soldier_deap.argtypes import non_negative_int, positive_int
-from soldier_deap.engine.reference import Battle
 from soldier_deap.programs.files import load_behaviour
-from soldier_deap.programs.sets import get_pset
+from soldier_deap.review.battle_log import battle_log
+from soldier_deap.review.engagements import opening
 from soldier_deap.rules import DEFAULT_RULES
+
+
+def _reason(name, events, arena):
+    # what the soldier knew when the battle of ``events`` opened as ``name``
+    if name == "no shot":
+        return "no opening"
+    if name != "bad first":
+        return "the soldier shot first, or both at once"
+    blind = into_cone = False
+    for event in events[1:]:
+        blind = blind or (event["good_shot"] and not event["good_aimed"])
+        if event["bad_shot"]:  # the opening: the enemy's shot, none of the soldier's aimed
+            break
+        if event["action"] == "SNEAK_UP" and event["moved"] and event["seen"]:
+            x, y, facing = (int(r) for r in event["registers"][:3])
+            cell = arena.cell(*event["good"][:2])
+            into_cone = into_cone or bool(arena.sees[facing - 1, arena.cell(x, y), cell])
+    if not event["seen"]:
+        return "enemy first: never saw it"
+    return "enemy first: had seen it, " + ", ".join(
+        ("R2 right" if int(event["registers"][2]) == event["bad"][2] else "R2 stale",
+         "a blind shot before" if blind else "no blind shot",
+         "sees it" if event["good_sees"] else "facing away",
+         "a SNEAK_UP step into the known cone" if into_cone
+         else "no SNEAK_UP step into the known cone")
+    )  # fmt: skip
 
 
 def why_shot_first(behaviour, arena, seed=0, battles=1000, rules=DEFAULT_RULES):
     """Count the openings of ``battles`` test battles; return a ``Counter`` of reasons (str)."""
-    pset = get_pset(behaviour.set_name, rules)
-    programs = [gp.compile(tree, pset) for tree in behaviour.trees]
     counts = Counter()
     for index in range(rng.TEST_FIRST_BATTLE, rng.TEST_FIRST_BATTLE + battles):
-        battle = Battle(programs, arena, rules, seed, index)
-        good = battle.good
-        blind = into_cone = False
-        reason = "no opening"
-        while battle.t < rules.steps and good.health < codes.DEAD:
-            event = battle.step()
-            blind = blind or (event["good_shot"] and not event["good_aimed"])
-            if event["good_aimed"] or event["bad_shot"]:
-                if event["good_aimed"]:
-                    reason = "the soldier shot first, or both at once"
-                elif not good.seen:
-                    reason = "enemy first: never saw it"
-                else:
-                    known = int(good.registers[2]) == event["bad"][2]
-                    reason = "enemy first: had seen it, " + ", ".join(
-                        ("R2 right" if known else "R2 stale",
-                         "a blind shot before" if blind else "no blind shot",
-                         "sees it" if event["good_sees"] else "facing away",
-                         "a SNEAK_UP step into the known cone" if into_cone
-                         else "no SNEAK_UP step into the known cone")
-                    )  # fmt: skip
-                break
-            if event["action"] == "SNEAK_UP" and event["moved"] and good.seen:
-                facing = int(good.registers[2])
-                into_cone = into_cone or bool(arena.sees[facing - 1, good.enemy_cell, good.cell])
-            if battle.bad.health >= codes.DEAD:
-                break
-        counts[reason] += 1
+        events = battle_log(behaviour, arena, seed, index, rules=rules)
+        name, _ = opening(events)
+        counts[_reason(name, events, arena)] += 1
     return counts
 
 

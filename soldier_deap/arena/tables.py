@@ -108,9 +108,14 @@ def _line_of_sight(grid, xs, ys, chunk=16384):
     return los
 
 
-def _path_tables(step_to, n):
-    path_len = np.full((n, n), -1, dtype=np.int16)
-    np.fill_diagonal(path_len, 0)
+def _levels(step_to, allowed=None):
+    # Breadth-first search from every cell at once: ``int16 [source, cell]``, the fewest
+    # legal moves from the source to the cell through ``allowed[source]`` cells (all when
+    # None; the source itself always), -1 where none. Moves are legal both ways, so these
+    # are also the moves from the cell to the source.
+    n = step_to.shape[0]
+    dist = np.full((n, n), -1, dtype=np.int16)
+    np.fill_diagonal(dist, 0)
     frontier = np.eye(n, dtype=bool)
     level = 0
     while frontier.any():
@@ -120,8 +125,15 @@ def _path_tables(step_to, n):
             nb = step_to[:, d]
             ok = nb >= 0
             reached[:, ok] |= frontier[:, nb[ok]]
-        frontier = reached & (path_len < 0)
-        path_len[frontier] = level
+        frontier = reached & (dist < 0)
+        if allowed is not None:
+            frontier &= allowed
+        dist[frontier] = level
+    return dist
+
+
+def _path_tables(step_to, n):
+    path_len = _levels(step_to)
     next_step = np.zeros((n, n), dtype=np.int8)
     for d in range(8):  # ascending: the lowest direction of a shortest path wins
         nb = step_to[:, d]
@@ -134,28 +146,12 @@ def _path_tables(step_to, n):
 
 
 def _sneak_steps(sees, step_to, next_step):
-    # One breadth-first search a (bad cell, facing) pair, all bad cells of a facing at
-    # once, as in _path_tables: from the bad cell outwards through the cells it does
-    # not see (moves are symmetric, so distances from it are distances to it).
+    # For each facing, the searches from every bad cell through the cells it does not see.
     n = step_to.shape[0]
     cells = np.arange(n)
     sneak = np.zeros((n, 8, n), dtype=np.int8)
     for f in range(8):
-        allowed = ~sees[f]
-        allowed[cells, cells] = True
-        dist = np.full((n, n), -1, dtype=np.int16)
-        dist[cells, cells] = 0
-        frontier = np.eye(n, dtype=bool)
-        level = 0
-        while frontier.any():
-            level += 1
-            reached = np.zeros((n, n), dtype=bool)
-            for d in range(8):
-                nb = step_to[:, d]
-                ok = nb >= 0
-                reached[:, ok] |= frontier[:, nb[ok]]
-            frontier = reached & allowed & (dist < 0)
-            dist[frontier] = level
+        dist = _levels(step_to, ~sees[f])
         # the first step: the neighbour nearest the bad cell by such a path, the lowest
         # direction among equals; my own cell may be seen (the path is the rest of it)
         best = np.full((n, n), np.iinfo(np.int16).max, dtype=np.int16)

@@ -155,7 +155,7 @@ class Battle:
         """
         good, arena = self.good, self.arena
         enemy = good.enemy_cell
-        if enemy == codes.NO_CELL or enemy == good.cell:
+        if enemy == codes.NO_CELL:
             return 0
         facing = int(good.registers[2])
         key = (enemy, facing)

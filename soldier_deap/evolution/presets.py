@@ -49,10 +49,8 @@ PRESETS = {
 }
 """Preset name -> settings (``argparse`` destinations -> values)."""
 
-SET_PRESETS = {
-    ("strong", "typed"): {"cases": "approach", "curriculum": 300, "curriculum_floor": 0.0},
-    ("strong", "typed-sneak"): {"cases": "approach", "curriculum": 300, "curriculum_floor": 0.0},
-}
+_WALK_UP = {"cases": "approach", "curriculum": 300, "curriculum_floor": 0.0}
+SET_PRESETS = {("strong", "typed"): _WALK_UP, ("strong", "typed-sneak"): _WALK_UP}
 """(preset, set) -> the settings that preset changes for that primitive set."""
 
 DEFAULT_PRESET = "strong"

@@ -28,6 +28,7 @@ from soldier_deap.evolution.curriculum import DEFAULT_START_SLOPE
 from soldier_deap.evolution.operators import MUTATIONS
 from soldier_deap.evolution.presets import DEFAULT_PRESET, PRESETS
 from soldier_deap.evolution.selection import SELECTIONS, TIES
+from soldier_deap.programs.sets import PRIMITIVE_SETS
 
 
 def _budget(text):
@@ -71,7 +72,7 @@ class RunSettings:
     """
 
     # -- the search: what ``preset`` fills when left None (:func:`.options.resolve_preset`)
-    set_name: str = _field("stack", choices=("plain", "stack", "typed", "typed-sneak"))
+    set_name: str = _field("stack", choices=tuple(PRIMITIVE_SETS))
     """Primitive set (``--set``)."""
     preset: str = _field(DEFAULT_PRESET, choices=sorted(PRESETS))
     """Named search settings (:mod:`.presets`) that fill the fields left ``None``."""
