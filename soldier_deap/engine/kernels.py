@@ -412,19 +412,20 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                 target = np.int64(step_to[gcell, (gface - 1 + turn) & 7])
             elif action == codes.UNDO_MOVE:
                 target = last_left
-            elif action == codes.SNEAK_UP:
-                if seen:  # R2 (regs[2]) is read-only: the enemy's facing as last seen
-                    d = np.int64(sneak_step[ecell, np.int64(regs[2]) - 1, gcell])
-                    if d > 0:
-                        target = np.int64(step_to[gcell, d - 1])
-            elif action >= codes.MOVE_TO_IHB:
-                dest = acell
-                if action == codes.MOVE_TO_IHB:
-                    dest = stack_top(stk, sstart, slen, codes.IHB)
-                elif action == codes.MOVE_TO_IWG:
-                    dest = stack_top(stk, sstart, slen, codes.IWG)
-                if dest != NO_CELL and dest != gcell:
-                    target = np.int64(step_to[gcell, next_step[gcell, dest] - 1])
+            elif action >= codes.MOVE_TO_IHB:  # the path actions (SHOOT, NOTHING test no more)
+                if action == codes.SNEAK_UP:
+                    if seen:  # R2 (regs[2]) is read-only: the enemy's facing as last seen
+                        d = np.int64(sneak_step[ecell, np.int64(regs[2]) - 1, gcell])
+                        if d > 0:
+                            target = np.int64(step_to[gcell, d - 1])
+                else:
+                    dest = acell
+                    if action == codes.MOVE_TO_IHB:
+                        dest = stack_top(stk, sstart, slen, codes.IHB)
+                    elif action == codes.MOVE_TO_IWG:
+                        dest = stack_top(stk, sstart, slen, codes.IWG)
+                    if dest != NO_CELL and dest != gcell:
+                        target = np.int64(step_to[gcell, next_step[gcell, dest] - 1])
             if target == bcell:
                 target = NO_CELL
             moving = target != NO_CELL
