@@ -39,7 +39,7 @@ def main(argv=None):
 
 def _phases(args):
     settings = RunSettings.from_namespace(args)
-    out = settings.out or os.path.join("runs", f"base_gp-{settings.seed}")
+    out = settings.out or os.path.join("runs", f"base_gp-{settings.seed or 0}")
     if settings.minutes:
         settings = dataclasses.replace(settings, minutes=settings.minutes / 2)
     for name in PHASES:

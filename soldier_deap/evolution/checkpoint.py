@@ -307,12 +307,14 @@ def _check_entry(entry, number):
         raise ValueError(f"logbook entry {number} is not generation {number}'s")
 
 
-def load_checkpoint(path, toolbox):
+def load_checkpoint(path, toolbox, data=None):
     """Return ``(RunState, meta)`` of a checkpoint, its programs parsed for ``toolbox.pset``.
 
-    Raises :class:`CheckpointError` naming the file when it cannot be used.
+    ``data``: the file's :func:`read_checkpoint` dict, if read already (else
+    the file is read). Raises :class:`CheckpointError` naming the file when it
+    cannot be used.
     """
-    data = read_checkpoint(path)
+    data = read_checkpoint(path) if data is None else data
     individual = toolbox.individual_from
     pset = toolbox.pset
     try:

@@ -15,7 +15,12 @@ import argparse
 
 from soldier_deap.evolution import presets
 from soldier_deap.evolution.cgp import CGPConfig
-from soldier_deap.evolution.settings import DEFAULTS, RunSettings, option  # noqa: F401 - its home
+from soldier_deap.evolution.settings import (  # noqa: F401 - RunSettings: its home
+    DEFAULT_GENERATIONS,
+    DEFAULTS,
+    RunSettings,
+    option,
+)
 from soldier_deap.evolution.techniques import get_technique, script_settings
 from soldier_deap.evolution.toolbox import GPConfig
 from soldier_deap.rules import DEFAULT_RULES
@@ -170,7 +175,7 @@ def add_run_arguments(parser, set_name=DEFAULTS.set_name, fitness=DEFAULTS.fitne
     parser.add_argument(
         "--generations",
         **option("generations"),
-        help=f"most generations (default {d.generations})",
+        help=f"most generations (default {DEFAULT_GENERATIONS}; with --minutes, no limit)",
     )
     parser.add_argument(
         "--minutes",
@@ -178,7 +183,11 @@ def add_run_arguments(parser, set_name=DEFAULTS.set_name, fitness=DEFAULTS.fitne
         help="stop after this many minutes in all, the time before a resume included"
         " (default: no time limit)",
     )
-    parser.add_argument("--seed", **option("seed"), help=f"fixes the whole run (default {d.seed})")
+    parser.add_argument(
+        "--seed",
+        **option("seed"),
+        help="fixes the whole run (default 0; with --resume, the run's own)",
+    )
     parser.add_argument(
         "--map",
         **option("map"),
@@ -365,6 +374,28 @@ _SEARCH = (
     "curriculum_slope", "curriculum_floor",
 )  # fmt: skip
 """The run options that are :class:`GPConfig` fields of the same name (and checkpoint settings)."""
+
+
+_RESUMED = ("seed", "population", *_SEARCH)
+"""The settings a resume takes from its checkpoint when they are not given again."""
+
+
+def adopt_checkpoint_settings(args, meta):
+    """Fill the settings of ``args`` left ``None`` from a checkpoint's ``meta``; return their names.
+
+    A resume then needs only the checkpoint: the run's seed, population and
+    search settings are its own. Settings given again are left as given (a
+    resume refuses them where they differ: :func:`.checkpoint.check_same_run`).
+    Call it before :func:`resolve_preset`, which fills what is still ``None``.
+    """
+    if not isinstance(meta, dict):
+        return []  # check_same_run names the damage
+    filled = []
+    for name in _RESUMED:
+        if getattr(args, name, None) is None and meta.get(name) is not None:
+            setattr(args, name, meta[name])
+            filled.append(name)
+    return filled
 
 
 def run_config(args):

@@ -19,6 +19,7 @@ from collections.abc import Mapping
 from soldier_deap import scores
 from soldier_deap.arena import get_arena
 from soldier_deap.argtypes import (
+    MAX_GENERATIONS,
     check_run_options,
     one_line_errors,
 )
@@ -28,22 +29,25 @@ from soldier_deap.evolution.algorithms import describe, eaSoldier, new_state, po
 from soldier_deap.evolution.cgp import CGPConfig, cgp_extra_step, make_cgp_toolbox
 from soldier_deap.evolution.cgp_warm import warm_phase
 from soldier_deap.evolution.checkpoint import (
+    CheckpointError,
     Pacer,
     check_same_run,
     last_write_seconds,
     load_checkpoint,
     logbook_entries,
+    read_checkpoint,
     save_checkpoint,
 )
 from soldier_deap.evolution.evaluate import choose_champion
 from soldier_deap.evolution.options import (
+    adopt_checkpoint_settings,
     map_names,
     run_config,
     run_meta,
     technique_parser,
 )
 from soldier_deap.evolution.progress import progress_line, what_next
-from soldier_deap.evolution.settings import RunSettings
+from soldier_deap.evolution.settings import DEFAULT_GENERATIONS, RunSettings
 from soldier_deap.evolution.toolbox import make_toolbox
 from soldier_deap.programs.files import format_genes, save_behaviour
 from soldier_deap.rules import DEFAULT_RULES
@@ -108,6 +112,25 @@ def as_settings(settings):
     return RunSettings.from_namespace(settings)
 
 
+def resumed_settings(settings, data, out=None):
+    """Return ``settings`` with what the checkpoint ``data`` holds filled in where left ``None``.
+
+    ``data`` is :func:`.checkpoint.read_checkpoint`'s dict of ``settings.resume``.
+    The values taken are checked as the command line checks them
+    (:class:`.checkpoint.CheckpointError` naming the file); a line to ``out``
+    names them.
+    """
+    filled = adopt_checkpoint_settings(settings, data.get("meta"))
+    try:
+        settings = dataclasses.replace(settings)  # checks every field again
+    except ValueError as error:
+        raise CheckpointError(f"{settings.resume}: its settings are not valid ({error})") from None
+    if filled and out is not None and not settings.quiet:
+        given = ", ".join(f"{name} {getattr(settings, name)}" for name in filled)
+        print(f"{settings.resume}: resuming with the run's own {given}", file=out, flush=True)
+    return settings
+
+
 def run(settings, out=sys.stdout):
     """Run the GP that ``settings`` describe; return its :class:`RunResult` (``test.json``).
 
@@ -115,6 +138,14 @@ def run(settings, out=sys.stdout):
     command line); the run works on a copy, and leaves it as it was.
     """
     settings = as_settings(settings)  # its own copy: resolve_preset and a resume fill it
+    data = read_checkpoint(settings.resume) if settings.resume else None
+    if data is not None:
+        settings = resumed_settings(settings, data, out)
+    if settings.seed is None:
+        settings.seed = 0
+    capped = settings.generations is not None or settings.minutes is None
+    if settings.generations is None:  # with --minutes alone, the minutes are the budget
+        settings.generations = DEFAULT_GENERATIONS if capped else MAX_GENERATIONS
     config = run_config(settings)
     check_run_options(settings)
     arenas = [get_arena(name) for name in map_names(settings.map)]
@@ -128,7 +159,7 @@ def run(settings, out=sys.stdout):
     digest = ",".join(folders.map_digest(a.map) for a in arenas)
     meta = {**run_meta(settings, config), "map_digest": digest}
     if settings.resume:
-        state, old_meta = load_checkpoint(settings.resume, toolbox)
+        state, old_meta = load_checkpoint(settings.resume, toolbox, data)
         check_same_run(settings.resume, old_meta, meta)
         if settings.minutes is None:  # the budget the run started with
             settings.minutes = old_meta.get("minutes")
@@ -163,10 +194,11 @@ def run(settings, out=sys.stdout):
         if not settings.quiet:
             # the sooner of what the generations and the minutes leave
             spent = state.elapsed / max(1, state.generation)
-            left = [spent * (settings.generations - state.generation)]
+            left = [spent * (settings.generations - state.generation)] if capped else []
             if deadline is not None:
                 left.append(max(0.0, deadline - time.monotonic()))
-            line = progress_line(entry, config.fitness, settings.generations, min(left))
+            most = settings.generations if capped else None
+            line = progress_line(entry, config.fitness, most, min(left))
             print(line, file=out, flush=True)
         with open(log_path, "a", encoding="utf-8") as log:
             log.write(dumps(entry) + "\n")

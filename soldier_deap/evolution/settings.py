@@ -30,6 +30,9 @@ from soldier_deap.evolution.presets import DEFAULT_PRESET, PRESETS
 from soldier_deap.evolution.selection import SELECTIONS, TIES
 from soldier_deap.programs.sets import PRIMITIVE_SETS
 
+DEFAULT_GENERATIONS = 1000
+"""The most generations of a run given neither ``generations`` nor ``minutes``."""
+
 
 def _budget(text):
     try:
@@ -107,12 +110,12 @@ class RunSettings:
     # -- the budget and the battles
     population: int | None = _field(None, check=positive_int)
     """Individuals of a generation."""
-    generations: int = _field(1000, check=positive_int)
-    """Most generations."""
+    generations: int | None = _field(None, check=positive_int)
+    """Most generations (None: :data:`DEFAULT_GENERATIONS`, or no limit with ``minutes``)."""
     minutes: float | None = _field(None, check=positive_minutes)
     """The whole run's time budget, resumes included (None: no limit)."""
-    seed: int = _field(0, check=non_negative_int)
-    """Fixes the whole run."""
+    seed: int | None = _field(None, check=non_negative_int)
+    """Fixes the whole run (None: a resumed run's own, else 0)."""
     map: str = _field(DEFAULT_MAP)
     """Map name or file; several separated by commas (the final test on the first)."""
     out: str | None = _field(None)

@@ -1,16 +1,25 @@
 """A run as a dataclass: RunSettings is the command line's settings, and runs the same."""
 
 import dataclasses
+import io
 
 import pytest
 
 import soldier_deap
+from soldier_deap.arena import get_arena
 from soldier_deap.evolution import folders, options
-from soldier_deap.evolution.checkpoint import read_checkpoint
+from soldier_deap.evolution import run as run_module
+from soldier_deap.evolution.checkpoint import (
+    CheckpointError,
+    load_checkpoint,
+    read_checkpoint,
+    save_checkpoint,
+)
 from soldier_deap.evolution.options import settings_parser, technique_parser
 from soldier_deap.evolution.run import run
 from soldier_deap.evolution.settings import DEFAULTS, RunSettings
 from soldier_deap.evolution.techniques import TECHNIQUES, script_fitness
+from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
 
 TINY = dict(population=10, generations=2, battles=8, test_battles=0, validation_battles=0)
 
@@ -110,3 +119,52 @@ def test_a_run_returns_a_result_whose_dict_is_its_test_json(tmp_path):
     no_test = run(dataclasses.replace(settings, out=str(tmp_path / "b"), quiet=True,
                                       test_battles=0, validation_battles=0))  # fmt: skip
     assert no_test.test is None and "test" not in no_test and "validation" not in no_test
+
+
+def test_a_resume_needs_only_the_checkpoint_and_continues_the_same_run(tmp_path):
+    # the seed, population and search settings come from the checkpoint when not given
+    given = dict(TINY, seed=3, population=12, selection="tournament", tournament=3, quiet=True)
+    run(RunSettings(**{**given, "generations": 4}, out=str(tmp_path / "straight")))
+    run(RunSettings(**given, out=str(tmp_path / "stopped")))
+    checkpoint = str(tmp_path / "stopped" / "checkpoint.json")
+    out = io.StringIO()
+    run(RunSettings(resume=checkpoint, generations=4, test_battles=0, validation_battles=0), out)
+    said = out.getvalue()
+    assert f"{checkpoint}: resuming with the run's own seed 3, population 12, " in said
+    assert ", selection tournament, " in said and ", tournament 3" in said
+    a, b = (read_checkpoint(tmp_path / x / "checkpoint.json") for x in ("straight", "stopped"))
+    assert b["generation"] == 4 and a["hall_of_fame"] == b["hall_of_fame"]
+    assert a["meta"] == b["meta"]
+
+
+def test_a_resume_refuses_a_setting_given_again_with_another_value(tmp_path):
+    run(RunSettings(**TINY, seed=3, out=str(tmp_path / "a"), quiet=True))
+    checkpoint = str(tmp_path / "a" / "checkpoint.json")
+    with pytest.raises(CheckpointError, match=r"another run: \{'seed': \(3, 4\)\}"):
+        run(RunSettings(**{**TINY, "generations": 3}, seed=4, resume=checkpoint, quiet=True))
+
+
+def test_a_checkpoint_whose_settings_are_not_valid_is_refused_naming_it(tmp_path):
+    run(RunSettings(**TINY, out=str(tmp_path / "a"), quiet=True))
+    path = tmp_path / "a" / "checkpoint.json"
+    data = read_checkpoint(path)
+    state, _ = load_checkpoint(path, make_toolbox(GPConfig(set_name="stack"), get_arena()))
+    save_checkpoint(path, state, {**data["meta"], "population": -3})  # a whole file, digest too
+    with pytest.raises(CheckpointError, match=rf"^{path}: its settings are not valid .*got -3"):
+        run(RunSettings(resume=str(path), generations=3, quiet=True))
+
+
+def test_minutes_alone_lift_the_generation_limit(tmp_path, monkeypatch):
+    # --generations left out: DEFAULT_GENERATIONS, unless --minutes is the budget
+    monkeypatch.setattr(run_module, "DEFAULT_GENERATIONS", 2)
+    tiny = {**TINY, "generations": None}
+    said = [io.StringIO() for _ in range(3)]
+    assert run(RunSettings(**tiny, out=str(tmp_path / "a")), out=said[0]).generations == 2
+    timed = run(RunSettings(**tiny, minutes=0.05, out=str(tmp_path / "b")), out=said[1])
+    assert timed.generations > 2
+    both = RunSettings(**{**tiny, "generations": 2}, minutes=0.05, out=str(tmp_path / "c"))
+    assert run(both, out=said[2]).generations == 2
+    # the progress lines say "gen N of M" only where there is a limit M
+    lines = [[x for x in s.getvalue().splitlines() if x.startswith("gen ")] for s in said]
+    assert all(" of 2 " in x for x in lines[0] + lines[2]) and lines[0] and lines[2]
+    assert lines[1] and not any(" of " in x for x in lines[1])
