@@ -10,7 +10,7 @@ PACKAGE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 # lowest first; a module may import its own layer and those below
 LAYERS = [
     {"__version__", "codes", "rules", "rng", "atomic", "argtypes", "contexts", "genes",
-     "records", "scores", "arena"},
+     "records", "cases", "scores", "arena"},
     {"programs", "examples"},
     {"engine"},
     {"review", "envs"},

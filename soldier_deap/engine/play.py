@@ -362,8 +362,8 @@ def evaluate_pack(packed: Pack, arena, rules: Rules, seed: int, first_battle: in
     :class:`~soldier_deap.scores.Tally` per individual, equal to
     ``Tally.from_outcomes`` of its :func:`play_many` outcomes, and ``None`` or
     (with ``cases``) ``int8 [individuals, battles * k]`` (``k`` cases a battle) of
-    :func:`soldier_deap.scores.case_scores`: ``cases`` is a name of
-    :data:`soldier_deap.scores.CASE_LEVELS`, or ``True`` for ``"staged"``.
+    :func:`soldier_deap.cases.case_scores`: ``cases`` is a name of
+    :data:`soldier_deap.cases.CASE_LEVELS`, or ``True`` for ``"staged"``.
     """
     battles = _check_count("battles", battles, 0)
     first_battle = _check_count("first_battle", first_battle, 0)

@@ -13,7 +13,7 @@ adds what issue 13's study tried, as DEAP-style selection functions
 - ``lexicase``: lexicase selection over the generation's battles
   (:func:`selLexicase`): each parent is the survivor of the battles taken in
   a random order, keeping at each the individuals with the best case score
-  (:func:`soldier_deap.scores.case_scores`). Its ``ties`` (:data:`TIES`)
+  (:func:`soldier_deap.cases.case_scores`). Its ``ties`` (:data:`TIES`)
   say which of the individuals that tie on every battle is picked: any
   (``random``, the textbook algorithm) or one of the smallest
   (``smallest``: bloat control that costs the search nothing, since the
