@@ -340,8 +340,9 @@ def build_parser():
     )
     from soldier_deap.evolution.options import add_run_arguments
 
-    # the typed set: its soldiers are the strongest the study found (docs/quality.md)
-    add_run_arguments(evolve, set_name="typed")
+    # the typed set with SNEAK_UP: its soldiers are the strongest the study found
+    # (15-minute runs, seeds 501-505: docs/quality.md, session 14)
+    add_run_arguments(evolve, set_name="typed-sneak")
     from soldier_deap.evolution.folders import add_folder_arguments
 
     add_folder_arguments(evolve)

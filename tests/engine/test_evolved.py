@@ -92,7 +92,14 @@ def test_equal_hashes_are_confirmed_row_by_row(monkeypatch):
 
 
 @pytest.mark.parametrize(
-    "name", ["champion_stack", "champion_three_maps", "champion_typed", "champion_walker"]
+    "name",
+    [
+        "champion_sneaker",
+        "champion_stack",
+        "champion_three_maps",
+        "champion_typed",
+        "champion_walker",
+    ],
 )
 @pytest.mark.parametrize("map_name", ["paper", "bunker", "corridors"])
 def test_the_shipped_champions_agree_with_the_reference_engine(name, map_name):
