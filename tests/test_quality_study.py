@@ -34,7 +34,7 @@ def test_the_study_runs_resumes_and_reports_its_own_runs(tmp_path, capsys):
     rows = {row[0].strip("`"): row for row in cells if len(row) == 11 and row[0][:1] == "`"}
     paper, lexicase = success(tmp_path, "paper"), success(tmp_path, "wins-lexicase")
     assert len(paper) == len(lexicase) == 3
-    assert "is tested on 1,000 battles of the `paper` map" in report  # --test-battles
+    assert "is tested on 1,000 battles of the first map it trained on" in report  # --test-battles
     assert "2 generations; the stack set and map `paper` unless a configuration" in report
     for folder in (tmp_path / "runs" / "paper").glob("seed-*"):
         assert json.loads((folder / "test.json").read_text())["test"]["n"] == 1000

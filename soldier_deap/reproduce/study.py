@@ -347,7 +347,8 @@ def markdown(rows, reference, budget, command, notes="", test_battles=400_000):
         " from its run folders. `--report-only` writes it again.*",
         "",
         f"Budget of every run: {budget}. Each run's champion (its `best.txt`) is tested on"
-        f" {test_battles:,} battles of the `paper` map that no run trains on. Rates: percent of the"
+        f" {test_battles:,} battles of the first map it trained on (`paper` unless the budget names"
+        " another), battles that no run trains on. Rates: percent of the"
         " test battles, median (min-max) over the runs. *Trapped*: champion success below"
         f" {TRAPPED_BELOW:.0%}. Against `{reference}`: the two-sided Mann-Whitney U test of"
         " the runs' success, Holm's correction over the table, Vargha-Delaney A12 (the chance"
