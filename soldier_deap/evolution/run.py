@@ -19,7 +19,6 @@ from collections.abc import Mapping
 from soldier_deap import scores
 from soldier_deap.arena import get_arena
 from soldier_deap.argtypes import (
-    MAX_GENERATIONS,
     check_run_options,
     one_line_errors,
 )
@@ -47,7 +46,7 @@ from soldier_deap.evolution.options import (
     technique_parser,
 )
 from soldier_deap.evolution.progress import progress_line, what_next
-from soldier_deap.evolution.settings import DEFAULT_GENERATIONS, RunSettings
+from soldier_deap.evolution.settings import RunSettings
 from soldier_deap.evolution.toolbox import make_toolbox
 from soldier_deap.programs.files import format_genes, save_behaviour
 from soldier_deap.rules import DEFAULT_RULES
@@ -141,11 +140,7 @@ def run(settings, out=sys.stdout):
     data = read_checkpoint(settings.resume) if settings.resume else None
     if data is not None:
         settings = resumed_settings(settings, data, out)
-    if settings.seed is None:
-        settings.seed = 0
-    capped = settings.generations is not None or settings.minutes is None
-    if settings.generations is None:  # with --minutes alone, the minutes are the budget
-        settings.generations = DEFAULT_GENERATIONS if capped else MAX_GENERATIONS
+    capped = settings.settle_budget()  # with --minutes alone, the minutes are the budget
     config = run_config(settings)
     check_run_options(settings)
     arenas = [get_arena(name) for name in map_names(settings.map)]

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from soldier_deap import scores
 from soldier_deap.arena import DEFAULT_MAP
 from soldier_deap.argtypes import (
+    MAX_GENERATIONS,
     hit_slope,
     non_negative_int,
     positive_int,
@@ -181,6 +182,19 @@ class RunSettings:
                     check(str(value))
                 except argparse.ArgumentTypeError as error:
                     raise ValueError(f"RunSettings.{item.name}: {error}") from None
+
+    def settle_budget(self):
+        """Give ``seed`` and ``generations`` left ``None`` their values; return whether capped.
+
+        Call it after a resume has taken the checkpoint's seed. ``False``: the
+        run has ``minutes`` alone, and no generation limit.
+        """
+        if self.seed is None:
+            self.seed = 0
+        capped = self.generations is not None or self.minutes is None
+        if self.generations is None:
+            self.generations = DEFAULT_GENERATIONS if capped else MAX_GENERATIONS
+        return capped
 
     @classmethod
     def from_namespace(cls, args):

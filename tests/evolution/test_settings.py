@@ -8,7 +8,7 @@ import pytest
 import soldier_deap
 from soldier_deap.arena import get_arena
 from soldier_deap.evolution import folders, options
-from soldier_deap.evolution import run as run_module
+from soldier_deap.evolution import settings as settings_module
 from soldier_deap.evolution.checkpoint import (
     CheckpointError,
     load_checkpoint,
@@ -156,7 +156,7 @@ def test_a_checkpoint_whose_settings_are_not_valid_is_refused_naming_it(tmp_path
 
 def test_minutes_alone_lift_the_generation_limit(tmp_path, monkeypatch):
     # --generations left out: DEFAULT_GENERATIONS, unless --minutes is the budget
-    monkeypatch.setattr(run_module, "DEFAULT_GENERATIONS", 2)
+    monkeypatch.setattr(settings_module, "DEFAULT_GENERATIONS", 2)
     tiny = {**TINY, "generations": None}
     said = [io.StringIO() for _ in range(3)]
     assert run(RunSettings(**tiny, out=str(tmp_path / "a")), out=said[0]).generations == 2
