@@ -154,6 +154,11 @@ CONFIGS = {
         " step towards the enemy out of its sight)",
         _strong("--set", "typed-sneak", *_APPROACH_RANGE),
     ),
+    "strong-sneak-islands": (
+        "the `typed-sneak` set's defaults bred in 4 islands (lexicase within each deme of 250,"
+        " each deme's best copied to the next every 10 generations)",
+        _strong("--set", "typed-sneak", *_APPROACH_RANGE, "--islands", "4"),
+    ),
     "strong-polish": (
         "the `strong` preset, the best program polished every 100 generations (every guard"
         " edit of its actions raced on common battles, the winner kept)",
