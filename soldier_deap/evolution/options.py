@@ -19,6 +19,7 @@ from soldier_deap.evolution.settings import (  # noqa: F401 - RunSettings: its h
     DEFAULT_GENERATIONS,
     DEFAULTS,
     RunSettings,
+    Unset,
     option,
 )
 from soldier_deap.evolution.techniques import get_technique, script_settings
@@ -62,7 +63,7 @@ def add_run_arguments(parser, set_name=DEFAULTS.set_name, fitness=DEFAULTS.fitne
     parser.add_argument(
         "--set",
         dest="set_name",
-        **option("set_name", default=set_name),
+        **option("set_name", default=Unset(set_name)),
         help=f"primitive set (default {set_name})",
     )
     parser.add_argument(
@@ -379,13 +380,19 @@ _SEARCH = (
 _RESUMED = ("seed", "population", *_SEARCH)
 """The settings a resume takes from its checkpoint when they are not given again."""
 
+_RESUMED_TEXT = {"set_name": "set", "map": "map"}
+"""Settings with a default (an :class:`~.settings.Unset`) that a resume takes from its
+checkpoint when they are not given again: field -> key of the checkpoint's settings."""
+
 
 def adopt_checkpoint_settings(args, meta):
     """Fill the settings of ``args`` left ``None`` from a checkpoint's ``meta``; return their names.
 
-    A resume then needs only the checkpoint: the run's seed, population and
-    search settings are its own. Settings given again are left as given (a
-    resume refuses them where they differ: :func:`.checkpoint.check_same_run`).
+    A resume then needs only the checkpoint: the run's seed, population,
+    search settings, primitive set and map are its own (the set and the map
+    when they are at the script's default, an :class:`~.settings.Unset`).
+    Settings given again are left as given (a resume refuses them where they
+    differ: :func:`.checkpoint.check_same_run`).
     Call it before :func:`resolve_preset`, which fills what is still ``None``.
     """
     if not isinstance(meta, dict):
@@ -394,6 +401,11 @@ def adopt_checkpoint_settings(args, meta):
     for name in _RESUMED:
         if getattr(args, name, None) is None and meta.get(name) is not None:
             setattr(args, name, meta[name])
+            filled.append(name)
+    for name, key in _RESUMED_TEXT.items():
+        value = meta.get(key)
+        if isinstance(getattr(args, name, None), Unset) and isinstance(value, str):
+            setattr(args, name, value)
             filled.append(name)
     return filled
 

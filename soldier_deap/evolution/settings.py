@@ -57,6 +57,17 @@ def _share(text):
     return value
 
 
+class Unset(str):
+    """A default that the command line did not give, as text (``--set``, ``--map``).
+
+    It equals and works as its text; being of this class says only that it was
+    not given, so a resume may take the checkpoint's value instead
+    (:func:`.options.adopt_checkpoint_settings`).
+    """
+
+    __slots__ = ()
+
+
 def _field(default, check=None, choices=None):
     # a field, and what its command-line option checks its text against (argparse's type)
     return dataclasses.field(default=default, metadata={"type": check, "choices": choices})
@@ -76,7 +87,7 @@ class RunSettings:
     """
 
     # -- the search: what ``preset`` fills when left None (:func:`.options.resolve_preset`)
-    set_name: str = _field("stack", choices=tuple(PRIMITIVE_SETS))
+    set_name: str = _field(Unset("stack"), choices=tuple(PRIMITIVE_SETS))
     """Primitive set (``--set``)."""
     preset: str = _field(DEFAULT_PRESET, choices=sorted(PRESETS))
     """Named search settings (:mod:`.presets`) that fill the fields left ``None``."""
@@ -117,7 +128,7 @@ class RunSettings:
     """The whole run's time budget, resumes included (None: no limit)."""
     seed: int | None = _field(None, check=non_negative_int)
     """Fixes the whole run (None: a resumed run's own, else 0)."""
-    map: str = _field(DEFAULT_MAP)
+    map: str = _field(Unset(DEFAULT_MAP))
     """Map name or file; several separated by commas (the final test on the first)."""
     out: str | None = _field(None)
     """Output folder (None: a new ``runs/SET-FITNESS-SEED[-N]``)."""

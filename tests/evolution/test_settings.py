@@ -137,6 +137,27 @@ def test_a_resume_needs_only_the_checkpoint_and_continues_the_same_run(tmp_path)
     assert a["meta"] == b["meta"]
 
 
+def test_a_resume_takes_the_runs_set_and_map_when_left_at_the_scripts_default(tmp_path):
+    # --set and --map have defaults (the script's), so a value of the class Unset says
+    # "not given": a resume of a typed run on bunker needs neither option again
+    given = dict(TINY, set_name="typed", map="bunker", quiet=True)
+    run(RunSettings(**{**given, "generations": 3}, out=str(tmp_path / "straight")))
+    run(RunSettings(**given, out=str(tmp_path / "stopped")))
+    checkpoint = str(tmp_path / "stopped" / "checkpoint.json")
+    out = io.StringIO()
+    run(RunSettings(resume=checkpoint, generations=3), out)
+    assert ", set typed, map bunker" in out.getvalue()
+    a, b = (read_checkpoint(tmp_path / x / "checkpoint.json") for x in ("straight", "stopped"))
+    assert a["hall_of_fame"] == b["hall_of_fame"] and a["meta"] == b["meta"]
+    # given on the command line, a value is the user's: another set is still refused
+    args = technique_parser("stack").parse_args(["--resume", checkpoint, "--generations=4"])
+    assert isinstance(args.set_name, settings_module.Unset) and args.set_name == "stack"
+    args = technique_parser("stack").parse_args(["--resume", checkpoint, "--set", "stack"])
+    assert not isinstance(args.set_name, settings_module.Unset)
+    with pytest.raises(CheckpointError, match=r"checkpoint.json: .*in the stack set$"):
+        run(args)
+
+
 def test_a_resume_refuses_a_setting_given_again_with_another_value(tmp_path):
     run(RunSettings(**TINY, seed=3, out=str(tmp_path / "a"), quiet=True))
     checkpoint = str(tmp_path / "a" / "checkpoint.json")
