@@ -186,11 +186,17 @@ def test_experiment_scripts_run_on_a_tiny_budget(script, tmp_path):
 def test_resume_refuses_a_checkpoint_of_another_run(tmp_path):
     first = run_script(["stack_gp.py", *TINY, "--out", "a", "--test-battles", "0"], tmp_path)
     assert first.returncode == 0, first.stderr
+    # the set given again, and not the run's: refused, naming the checkpoint
     other = run_script(
-        ["typed_gp.py", *TINY, "--out", "c", "--resume", "a/checkpoint.json"], tmp_path
+        ["typed_gp.py", *TINY, "--set", "typed", "--out", "c", "--resume", "a/checkpoint.json"],
+        tmp_path,
     )
     assert other.returncode == 2
-    assert "a/checkpoint.json" in other.stderr
+    assert "a/checkpoint.json" in other.stderr and not (tmp_path / "c").exists()
+    # not given: the script's default yields to the run's own set, which a line names
+    same = run_script(["typed_gp.py", *TINY, "--resume", "a/checkpoint.json"], tmp_path)
+    assert same.returncode == 0, same.stderr
+    assert "resuming with the run's own " in same.stdout and ", set stack" in same.stdout
 
 
 def test_ctrl_c_keeps_the_last_checkpoint_and_the_run_resumes(tmp_path):
