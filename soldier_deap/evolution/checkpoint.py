@@ -362,6 +362,13 @@ def check_same_run(path, old_meta, meta, ignore=("minutes",)):
             f"{path}: the map {meta.get('map')!r} is not the one the run started on"
             f" (its content changed: digest {new_map[:12]}, the checkpoint's {old_map[:12]})"
         )
+    # a setting absent from an old checkpoint was at its default, but "context" is absent
+    # from every plain run's: a contextual resume of a plain run is another kind of run
+    kinds = ["contextual GP" if "context" in m else "plain GP" for m in (old_meta, meta)]
+    if kinds[0] != kinds[1]:
+        raise CheckpointError(
+            f"{path}: checkpoint is of another run: a {kinds[0]} run, and this is {kinds[1]}"
+        )
     differ = {
         k: (old_meta[k], v)
         for k, v in meta.items()

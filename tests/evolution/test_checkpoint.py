@@ -81,6 +81,13 @@ def test_a_resume_names_a_changed_map_and_ignores_the_budget():
         check_same_run("c.json", old, {**old, "map_digest": "b" * 64})
     with pytest.raises(CheckpointError, match=r"another run: \{'seed': \(1, 2\)\}"):
         check_same_run("c.json", old, {**old, "seed": 2})
+    # plain and contextual runs never resume each other ("context" only in the latter's)
+    contextual = {**old, "context": "rooms"}
+    check_same_run("c.json", contextual, {**contextual, "minutes": 10})
+    with pytest.raises(CheckpointError, match=r"a plain GP run, and this is contextual GP$"):
+        check_same_run("c.json", old, contextual)
+    with pytest.raises(CheckpointError, match=r"a contextual GP run, and this is plain GP$"):
+        check_same_run("c.json", contextual, old)
 
 
 def test_a_background_checkpoint_is_the_state_when_asked_not_after(
