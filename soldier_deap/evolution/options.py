@@ -377,16 +377,15 @@ _SEARCH = (
 """The run options that are :class:`GPConfig` fields of the same name (and checkpoint settings)."""
 
 
-_RESUMED = ("seed", "population", *_SEARCH)
-"""The settings a resume takes from its checkpoint when they are not given again."""
-
-_RESUMED_TEXT = {"set_name": "set", "map": "map"}
-"""Settings with a default (an :class:`~.settings.Unset`) that a resume takes from its
-checkpoint when they are not given again: field -> key of the checkpoint's settings."""
+_RESUMED = {**{name: name for name in ("seed", "population", *_SEARCH)}, "set_name": "set",
+            "map": "map"}  # fmt: skip
+"""The settings a resume takes from its checkpoint when they are not given again (left
+``None``, or, for ``--set`` and ``--map``, at an :class:`~.settings.Unset` default):
+field -> key of the checkpoint's settings."""
 
 
 def adopt_checkpoint_settings(args, meta):
-    """Fill the settings of ``args`` left ``None`` from a checkpoint's ``meta``; return their names.
+    """Fill the settings of ``args`` not given from a checkpoint's ``meta``; return them.
 
     A resume then needs only the checkpoint: the run's seed, population,
     search settings, primitive set and map are its own (the set and the map
@@ -394,19 +393,16 @@ def adopt_checkpoint_settings(args, meta):
     Settings given again are left as given (a resume refuses them where they
     differ: :func:`.checkpoint.check_same_run`).
     Call it before :func:`resolve_preset`, which fills what is still ``None``.
+    Returns ``{checkpoint key: value}`` of what it filled (``set``, not ``set_name``).
     """
     if not isinstance(meta, dict):
-        return []  # check_same_run names the damage
-    filled = []
-    for name in _RESUMED:
-        if getattr(args, name, None) is None and meta.get(name) is not None:
-            setattr(args, name, meta[name])
-            filled.append(name)
-    for name, key in _RESUMED_TEXT.items():
-        value = meta.get(key)
-        if isinstance(getattr(args, name, None), Unset) and isinstance(value, str):
+        return {}  # check_same_run names the damage
+    filled = {}
+    for name, key in _RESUMED.items():
+        now, value = getattr(args, name, None), meta.get(key)
+        if value is not None and (now is None or isinstance(now, Unset) and isinstance(value, str)):
             setattr(args, name, value)
-            filled.append(name)
+            filled[key] = value
     return filled
 
 

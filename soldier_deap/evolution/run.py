@@ -125,9 +125,7 @@ def resumed_settings(settings, data, out=None):
     except ValueError as error:
         raise CheckpointError(f"{settings.resume}: its settings are not valid ({error})") from None
     if filled and out is not None and not settings.quiet:
-        given = ", ".join(
-            f"{'set' if name == 'set_name' else name} {getattr(settings, name)}" for name in filled
-        )
+        given = ", ".join(f"{key} {value}" for key, value in filled.items())
         print(f"{settings.resume}: resuming with the run's own {given}", file=out, flush=True)
     return settings
 
