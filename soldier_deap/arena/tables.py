@@ -22,7 +22,7 @@ import numpy as np
 from ..codes import DX, DY, FLOOR, SIZE
 from .maps import DEFAULT_MAP, interior_walls, legal_step, load_map, parse_map, segments_clear
 
-TABLE_VERSION = 2
+TABLE_VERSION = 3
 """Bumped whenever a table's meaning or layout changes; old cache files are then rebuilt."""
 
 RAY_STEPS = 20
@@ -45,6 +45,7 @@ TABLE_DTYPES = {
     "next_step": np.int8,
     "safe_cell": np.int16,
     "sneak_step": np.int8,
+    "sneak_hidden": np.bool_,
     "hidden_start": np.int32,
     "hidden_cells": np.int16,
 }
@@ -146,10 +147,12 @@ def _path_tables(step_to, n):
 
 
 def _sneak_steps(sees, step_to, next_step):
-    # For each facing, the searches from every bad cell through the cells it does not see.
+    # For each facing, the searches from every bad cell through the cells it does not see;
+    # returns (sneak_step, sneak_hidden): the step, and whether it begins a hidden path
     n = step_to.shape[0]
     cells = np.arange(n)
     sneak = np.zeros((n, 8, n), dtype=np.int8)
+    hidden = np.zeros((n, 8, n), dtype=bool)
     for f in range(8):
         dist = _levels(step_to, ~sees[f])
         # the first step: the neighbour nearest the bad cell by such a path, the lowest
@@ -166,9 +169,10 @@ def _sneak_steps(sees, step_to, next_step):
             best[better] = value[better]
         step[cells, cells] = 0
         none = step == 0
+        hidden[:, f, :] = ~none
         step[none] = next_step.T[none]  # no hidden path: the step MOVE_TO would make
         sneak[:, f, :] = step
-    return sneak
+    return sneak, hidden
 
 
 def _safe_cells(los, xs, ys):
@@ -194,7 +198,7 @@ def build_tables(game_map):
     ``los bool [n,n]``, ``sees bool [8,n,n]``, ``toward int8 [n,n]``,
     ``wall_dist int8 [n,8]``, ``ray_cell int16 [n,8,20]``, ``step_to int16 [n,8]``,
     ``path_len int16 [n,n]``, ``next_step int8 [n,n]``, ``safe_cell int16 [n,n]``,
-    ``sneak_step int8 [n,8,n]``,
+    ``sneak_step int8 [n,8,n]``, ``sneak_hidden bool [n,8,n]``,
     ``hidden_start int32 [n+1]``, ``hidden_cells int16 [total]``. See :class:`Arena`.
     """
     grid = np.asarray(game_map.grid)
@@ -224,6 +228,7 @@ def build_tables(game_map):
             wall_dist[c, d - 1] = k
             ray_cell[c, d - 1, k + 1 :] = ray_cell[c, d - 1, min(k, RAY_STEPS - 1)]
     path_len, next_step = _path_tables(step_to, n)
+    sneak_step, sneak_hidden = _sneak_steps(sees, step_to, next_step)
     hidden = ~los
     np.fill_diagonal(hidden, False)
     counts = hidden.sum(axis=1)
@@ -240,7 +245,8 @@ def build_tables(game_map):
         "path_len": path_len,
         "next_step": next_step,
         "safe_cell": _safe_cells(los, xs, ys),
-        "sneak_step": _sneak_steps(sees, step_to, next_step),
+        "sneak_step": sneak_step,
+        "sneak_hidden": sneak_hidden,
         "hidden_start": np.concatenate([[0], np.cumsum(counts)]),
         "hidden_cells": np.nonzero(hidden)[1],
     }
@@ -281,6 +287,8 @@ class Arena:
       SNEAK_UP's step (``docs/programs.md``): the lowest direction of a first step of a
       shortest path of legal moves to the enemy's cell whose cells, but mine and its,
       the enemy does not see; where there is none, ``next_step[my, enemy]``; 0 on it.
+    - ``sneak_hidden`` bool [n,8,n], the same index: whether ``sneak_step`` is the first
+      step of such a hidden path (I_CAN_SNEAK_UP, the ``typed-stealth`` set).
     - ``hidden_start`` int32 [n+1], ``hidden_cells`` int16 [total]: CSR lists of the
       cells ``c != b`` without line of sight to ``b``, in index order.
     """

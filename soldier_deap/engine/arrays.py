@@ -44,6 +44,7 @@ class TableArrays(NamedTuple):
     next_step: np.ndarray
     safe_cell: np.ndarray
     sneak_step: np.ndarray
+    sneak_hidden: np.ndarray
     hidden_start: np.ndarray
     hidden_cells: np.ndarray
     looks: np.ndarray  # bool [n, 8, n]: looks[b, f, g] = sees[f, g, b]

@@ -171,7 +171,7 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
     code = prog.code.reshape(prog.code.size)  # flat, C order: row pc is code[4 * pc : 4 * pc + 4]
     cell_xy, sees, toward, wall_dist = tab.cell_xy, tab.sees, tab.toward, tab.wall_dist
     ray_cell, step_to, next_step = tab.ray_cell, tab.step_to, tab.next_step
-    safe_cell, sneak_step = tab.safe_cell, tab.sneak_step
+    safe_cell, sneak_step, sneak_hidden = tab.safe_cell, tab.sneak_step, tab.sneak_hidden
     hidden_start, hidden_cells, looks = tab.hidden_start, tab.hidden_cells, tab.looks
     steps = rl.steps
     n = cell_xy.shape[0]
@@ -253,6 +253,8 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                         yes = cell_xy[gcell, 0] > code[4 * pc + 2]
                     elif cond == codes.C_Y_GT:
                         yes = cell_xy[gcell, 1] > code[4 * pc + 2]
+                    elif cond == codes.C_CAN_SNEAK:
+                        yes = seen and sneak_hidden[ecell, np.int64(regs[2]) - 1, gcell]
                     else:
                         top = stack_top(
                             stk, sstart, slen, codes.IWG if cond == codes.C_IWG_CLOSE else codes.IHB

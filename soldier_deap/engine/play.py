@@ -34,7 +34,7 @@ from soldier_deap.rules import DEFAULT_RULES, Rules
 from soldier_deap.scores import Tally
 
 _TABLES = ("cell_xy", "sees", "toward", "wall_dist", "ray_cell", "step_to", "next_step",
-           "safe_cell", "sneak_step", "hidden_start", "hidden_cells")  # fmt: skip
+           "safe_cell", "sneak_step", "sneak_hidden", "hidden_start", "hidden_cells")  # fmt: skip
 _TABLE_CACHE: dict = {}
 
 

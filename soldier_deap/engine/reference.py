@@ -153,10 +153,24 @@ class Battle:
         last seen (``R2``); the lowest direction among equals. Where there is no such
         path, MOVE_TO(ENEMY_POSITION)'s step. No step before the enemy is seen.
         """
+        if self.good.enemy_cell == codes.NO_CELL:
+            return 0
+        direction = self.hidden_direction()
+        if direction == 0:
+            direction = int(self.arena.next_step[self.good.cell, self.good.enemy_cell])
+        return direction
+
+    def can_sneak_up(self):
+        """I_CAN_SNEAK_UP: the enemy was seen and SNEAK_UP's step begins a hidden path."""
+        return self.good.enemy_cell != codes.NO_CELL and self.hidden_direction() != 0
+
+    def hidden_direction(self):
+        """The first step (1..8) of SNEAK_UP's hidden path, 0 where there is none.
+
+        Call it only once the enemy has been seen.
+        """
         good, arena = self.good, self.arena
         enemy = good.enemy_cell
-        if enemy == codes.NO_CELL:
-            return 0
         facing = int(good.registers[2])
         key = (enemy, facing)
         if self._sneak_key != key:
@@ -176,8 +190,6 @@ class Battle:
             nb = int(arena.step_to[good.cell, d - 1])
             if nb >= 0 and nb in self._sneak_dist and (best is None or self._sneak_dist[nb] < best):
                 best, direction = self._sneak_dist[nb], d
-        if direction == 0:
-            direction = int(arena.next_step[good.cell, enemy])
         return direction
 
     def enemy_last_seen(self):

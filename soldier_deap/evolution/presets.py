@@ -50,7 +50,11 @@ PRESETS = {
 """Preset name -> settings (``argparse`` destinations -> values)."""
 
 _WALK_UP = {"cases": "approach", "curriculum": 300, "curriculum_floor": 0.0}
-SET_PRESETS = {("strong", "typed"): _WALK_UP, ("strong", "typed-sneak"): _WALK_UP}
+SET_PRESETS = {
+    ("strong", "typed"): _WALK_UP,
+    ("strong", "typed-sneak"): _WALK_UP,
+    ("strong", "typed-stealth"): _WALK_UP,
+}
 """(preset, set) -> the settings that preset changes for that primitive set."""
 
 DEFAULT_PRESET = "strong"

@@ -357,6 +357,11 @@ def WE_SEE_EACH_OTHER(b):  # noqa: N802
     return b.good_sees() and b.bad_sees()
 
 
+def I_CAN_SNEAK_UP(b):  # noqa: N802
+    """Typed (``typed-stealth``): SNEAK_UP's step now begins a path the enemy does not see."""
+    return b.can_sneak_up()
+
+
 def IWG_CLOSE(b):  # noqa: N802
     """Typed: the IWG top is at distance < 2 (false when empty)."""
     return b.close(b.top(b.good.iwg))

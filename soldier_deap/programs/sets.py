@@ -243,6 +243,9 @@ TYPED_SNEAK_NODES = {**TYPED_NODES, "SNEAK_UP": ((), _A)}
 """The typed set and SNEAK_UP (``docs/programs.md``): registered after the typed set's
 nodes, so it is a set of its own and the typed set's seeds make what they made."""
 
+TYPED_STEALTH_NODES = {**TYPED_SNEAK_NODES, "I_CAN_SNEAK_UP": ((), _B)}
+"""The typed-sneak set and I_CAN_SNEAK_UP (``docs/programs.md``), a set of its own in turn."""
+
 ADF_NAMES = ("ADF1", "ADF2", "ADF3", "ADF4")
 
 
@@ -304,11 +307,17 @@ def make_typed_sneak_set(rules=DEFAULT_RULES):
     return _build("typed-sneak", TYPED_SNEAK_NODES, Action, rules)
 
 
+def make_typed_stealth_set(rules=DEFAULT_RULES):
+    """Return a new ``typed-stealth`` set: the typed-sneak set and the condition I_CAN_SNEAK_UP."""
+    return _build("typed-stealth", TYPED_STEALTH_NODES, Action, rules)
+
+
 PRIMITIVE_SETS = {
     "plain": make_plain_set,
     "stack": make_stack_set,
     "typed": make_typed_set,
     "typed-sneak": make_typed_sneak_set,
+    "typed-stealth": make_typed_stealth_set,
 }
 """Registry of primitive set factories by name."""
 

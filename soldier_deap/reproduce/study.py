@@ -159,6 +159,11 @@ CONFIGS = {
         " each deme's best copied to the next every 10 generations)",
         _strong("--set", "typed-sneak", *_APPROACH_RANGE, "--islands", "4"),
     ),
+    "strong-stealth-approach-range": (
+        "the typed set's defaults with the `typed-stealth` set (`typed-sneak` and"
+        " I_CAN_SNEAK_UP: whether SNEAK_UP's step begins a path the enemy does not see)",
+        _strong("--set", "typed-stealth", *_APPROACH_RANGE),
+    ),
     "strong-polish": (
         "the `strong` preset, the best program polished every 100 generations (every guard"
         " edit of its actions raced on common battles, the winner kept)",

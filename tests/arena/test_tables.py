@@ -402,6 +402,9 @@ def test_sneak_step_brute_force(arena):
             direction = brute_sneak(arena, dist, enemy, my)
             expected = int(arena.next_step[my, enemy]) if direction is None else direction
             assert arena.sneak_step[enemy, facing - 1, my] == expected, (enemy, facing, my)
+            # I_CAN_SNEAK_UP's table: the step begins a hidden path (never on the enemy)
+            hidden_way = direction is not None and my != enemy
+            assert arena.sneak_hidden[enemy, facing - 1, my] == hidden_way, (enemy, facing, my)
             if direction is None or my == enemy:
                 continue
             # with a hidden way in, the steps follow it to the enemy, unseen, one move nearer

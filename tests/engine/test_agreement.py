@@ -109,13 +109,28 @@ SNEAK_TREES = [
     "MOVE_TO(TARGET_POSITION(0, 9)))))))), 0.0, 0.0, 0.0, 0.0)",
 ]
 
+STEALTH_TREES = [
+    # breaks off a mutual sighting where it can come round hidden, else fights; shoots
+    # blind now and then, so the facing it knows (and the hidden ways) change
+    "RETURN(IF(I_CAN_SEE_IT, IF(AND(WE_SEE_EACH_OTHER, AND(I_CAN_SNEAK_UP, "
+    "NOT(CLOSE(ENEMY_POSITION)))), SNEAK_UP, IF(CLOSE(ENEMY_POSITION), SHOOT, IF("
+    "I_CAN_SNEAK_UP, SNEAK_UP, SHOOT))), IF(I_HAVE_SEEN_IT, DO_TWO(1, TURN_RIGHT, IF("
+    "I_CAN_SNEAK_UP, SNEAK_UP, SHOOT)), DO_TWO(0, TURN_LEFT, IF(I_CAN_SNEAK_UP, SHOOT, "
+    "IF(X_GT(10), MOVE_FORWARD, MOVE_TO(TARGET_POSITION(0, 9))))))), 0.0, 0.0, 0.0, 0.0)",
+]
+
 HAND_TREES = {
     "plain": PLAIN_TREES,
     "stack": STACK_TREES,
     "typed": TYPED_TREES,
     "typed-sneak": SNEAK_TREES,
+    "typed-stealth": STEALTH_TREES,
 }
-INCLUDED = {"stack": PLAIN_TREES, "typed-sneak": TYPED_TREES}  # trees of a set in another
+INCLUDED = {  # trees of a set in another
+    "stack": PLAIN_TREES,
+    "typed-sneak": TYPED_TREES,
+    "typed-stealth": TYPED_TREES + SNEAK_TREES,
+}
 
 
 def parse(line, pset):
@@ -141,7 +156,7 @@ def assert_same(expected, got, label=""):
 
 
 MAPS = shipped_maps()
-SET_NAMES = ("plain", "stack", "typed", "typed-sneak")
+SET_NAMES = ("plain", "stack", "typed", "typed-sneak", "typed-stealth")
 SEED_OF = {(s, m): 10 * i + j for i, s in enumerate(SET_NAMES) for j, m in enumerate(MAPS)}
 ODD_RULES = Rules(
     steps=30,

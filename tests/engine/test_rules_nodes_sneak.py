@@ -80,3 +80,46 @@ def test_sneak_up_steps_as_move_to_where_no_hidden_path_exists():
         b = scene(CORRIDOR, good=W, bad=E, main=main, pset=SET, rules=NEVER_HIT)
         b.step()
         assert xy(b, b.good.cell) == (5, 1), main
+
+
+# I_CAN_SNEAK_UP, the typed-stealth set's condition: SNEAK_UP's step begins a hidden path
+ASK = "IF(I_CAN_SNEAK_UP, SHOOT, NOTHING)"
+
+
+def _asks(picture, good, bad):
+    b = scene(picture, good=good, bad=bad, main=ASK, pset="typed-stealth", rules=NEVER_HIT)
+    return b, b.step()["action"] == "SHOOT"
+
+
+def test_i_can_sneak_up_is_true_where_a_hidden_path_exists():
+    b, yes = _asks(FLANK, good=W, bad=S)
+    assert b.good.seen and yes
+    # and SNEAK_UP's step from there is the hidden one
+    b = scene(FLANK, good=W, bad=S, main="SNEAK_UP", pset="typed-stealth", rules=NEVER_HIT)
+    b.step()
+    assert xy(b, b.good.cell) == (8, 3) and not _seen_by_bad(b, b.good.cell, S)
+
+
+def test_i_can_sneak_up_is_false_where_sneak_up_would_walk_in():
+    # the corridor: SNEAK_UP still steps (as MOVE_TO), but no hidden way exists
+    b, yes = _asks(CORRIDOR, good=W, bad=E)
+    assert b.good.seen and not yes
+    b = scene(CORRIDOR, good=W, bad=E, main="SNEAK_UP", pset="typed-stealth", rules=NEVER_HIT)
+    b.step()
+    assert xy(b, b.good.cell) == (5, 1)
+
+
+def test_i_can_sneak_up_is_false_before_the_enemy_is_seen():
+    b, yes = _asks(FLANK, good=E, bad=S)  # facing away: it never saw the enemy
+    assert not b.good.seen and not yes
+
+
+def test_i_can_sneak_up_reads_the_facing_as_last_seen():
+    # the corridor's enemy seen facing east (towards g: no hidden way), then turned west
+    # unseen: the condition still reads the facing it knows
+    b = scene(CORRIDOR, good=W, bad=E, main=ASK, pset="typed-stealth", rules=NEVER_HIT)
+    b.look()
+    b.bad.facing = W
+    b.good.facing = E  # looks away: its start-of-run look sees nothing
+    assert b.step()["action"] == "NOTHING"
+    assert b.good.registers[2] == float(E)
