@@ -103,6 +103,8 @@ def tiny(argv):
         _set(argv, "--validation-battles", "50")
         _drop(argv, "--minutes")
         _set(argv, "--generations", "2" if "--resume" in argv else "1")
+    elif script in ("shot_first.py", "first_sight.py"):  # reference-engine battles
+        _set(argv, "--battles", "50")
     elif script == "edits.py":  # test battles of a program and its edits
         _set(argv, "--battles", str(MAX_TEST_BATTLES))
     elif script == "polish.py":  # a race of every guard edit, then test battles

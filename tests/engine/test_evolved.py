@@ -27,7 +27,7 @@ def evolved(set_name):
     return toolbox.pset, state.population
 
 
-@pytest.mark.parametrize("set_name", ["stack", "typed", "typed-sneak"])
+@pytest.mark.parametrize("set_name", ["stack", "typed", "typed-sneak", "typed-stealth"])
 def test_evolved_programs_agree_with_the_reference_engine(set_name):
     pset, population = evolved(set_name)
     arena = get_arena()
@@ -96,6 +96,7 @@ def test_equal_hashes_are_confirmed_row_by_row(monkeypatch):
     [
         "champion_sneaker",
         "champion_stack",
+        "champion_stealth",
         "champion_three_maps",
         "champion_typed",
         "champion_walker",
