@@ -218,8 +218,8 @@ def test_crossover_is_the_textbook_one_with_the_same_draws(set_name):
         repaired += sum(n.name in sets.ADF_NAMES for t in ours for n in t) < adf_calls
         population[step % 40] = ours[step % 2]
     operators._KNOWN_HEIGHTS.clear()
-    # the typed set's random trees hold few ADF calls (a dozen in 40 trees)
-    assert repaired > 0 or set_name in ("typed", "typed-sneak")
+    # the typed sets' random trees hold few ADF calls (a dozen in 40 trees)
+    assert repaired > 0 or set_name.startswith("typed")
 
 
 @pytest.mark.parametrize("set_name", sorted(sets.PRIMITIVE_SETS))
