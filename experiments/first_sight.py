@@ -18,15 +18,12 @@ For each class: its share of the battles, the share of those the soldier won, an
 median distance at that step. ``docs/quality.md`` (session 16) quotes the table.
 """
 
-import argparse
 import statistics
 import sys
 
 from soldier_deap import codes, rng
-from soldier_deap.arena import DEFAULT_MAP, get_arena
-from soldier_deap.argtypes import non_negative_int, positive_int
 from soldier_deap.engine.reference import Battle, compile_program
-from soldier_deap.programs.files import load_behaviour
+from soldier_deap.review.testing import script_arguments
 from soldier_deap.rules import DEFAULT_RULES
 
 CLASSES = (
@@ -96,20 +93,10 @@ def table(found, battles):
 
 def main(argv=None):
     """Print the table for ``argv``'s behaviour; return the exit status."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("behaviour", help="a behaviour file, or a shipped example name")
-    parser.add_argument(
-        "--battles", type=positive_int, default=1000, help="test battles (default 1000)"
-    )
-    parser.add_argument("--seed", type=non_negative_int, default=0, help="test seed (default 0)")
-    parser.add_argument("--map", default=DEFAULT_MAP, help=f"map (default {DEFAULT_MAP})")
-    args = parser.parse_args(argv)
-    try:
-        behaviour = load_behaviour(args.behaviour)
-        arena = get_arena(args.map)
-    except (OSError, ValueError) as error:
-        print(f"first_sight.py: error: {error}", file=sys.stderr)
+    parsed = script_arguments(__doc__.splitlines()[0], "first_sight.py", argv)
+    if parsed is None:
         return 2
+    args, behaviour, arena = parsed
     found = first_sights(behaviour, arena, args.seed, args.battles)
     print("\n".join(table(found, args.battles)))
     return 0

@@ -12,16 +12,13 @@ step ``MOVE_TO`` makes where no hidden way in exists). ``docs/quality.md`` (sess
 quotes its counts.
 """
 
-import argparse
 import sys
 from collections import Counter
 
 from soldier_deap import rng
-from soldier_deap.arena import DEFAULT_MAP, get_arena
-from soldier_deap.argtypes import non_negative_int, positive_int
-from soldier_deap.programs.files import load_behaviour
 from soldier_deap.review.battle_log import battle_log
 from soldier_deap.review.engagements import opening
+from soldier_deap.review.testing import script_arguments
 from soldier_deap.rules import DEFAULT_RULES
 
 
@@ -63,20 +60,10 @@ def why_shot_first(behaviour, arena, seed=0, battles=1000, rules=DEFAULT_RULES):
 
 def main(argv=None):
     """Print the reasons' table for ``argv``'s behaviour; return the exit status."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("behaviour", help="a behaviour file, or a shipped example name")
-    parser.add_argument(
-        "--battles", type=positive_int, default=1000, help="test battles (default 1000)"
-    )
-    parser.add_argument("--seed", type=non_negative_int, default=0, help="test seed (default 0)")
-    parser.add_argument("--map", default=DEFAULT_MAP, help=f"map (default {DEFAULT_MAP})")
-    args = parser.parse_args(argv)
-    try:
-        behaviour = load_behaviour(args.behaviour)
-        arena = get_arena(args.map)
-    except (OSError, ValueError) as error:
-        print(f"shot_first.py: error: {error}", file=sys.stderr)
+    parsed = script_arguments(__doc__.splitlines()[0], "shot_first.py", argv)
+    if parsed is None:
         return 2
+    args, behaviour, arena = parsed
     counts = why_shot_first(behaviour, arena, args.seed, args.battles)
     print("| battles | opening |\n|---|---|")
     for reason, count in counts.most_common():

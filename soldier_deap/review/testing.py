@@ -4,9 +4,13 @@
 (:mod:`soldier_deap.reproduce`) test their champions with it on every map.
 """
 
+import argparse
 import sys
 
 from soldier_deap import rng
+from soldier_deap.arena import DEFAULT_MAP, get_arena
+from soldier_deap.argtypes import non_negative_int, positive_int
+from soldier_deap.programs.files import load_behaviour
 from soldier_deap.rules import DEFAULT_RULES
 
 
@@ -68,3 +72,25 @@ def _progress(iterable, total):
     from tqdm import tqdm
 
     return tqdm(iterable, total=total, unit="battle", unit_scale=True, file=sys.stderr)
+
+
+def script_arguments(description, script, argv=None):
+    """Parse an analysis script's ``behaviour [--battles N] [--seed S] [--map M]``.
+
+    ``--battles`` defaults to 1,000, ``--seed`` to 0, ``--map`` to the default map.
+    Returns ``(args, behaviour, arena)``, or ``None`` once the error (a missing or bad
+    behaviour file, an unknown map) is printed on stderr as ``script: error: ...``.
+    """
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("behaviour", help="a behaviour file, or a shipped example name")
+    parser.add_argument(
+        "--battles", type=positive_int, default=1000, help="test battles (default 1000)"
+    )
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="test seed (default 0)")
+    parser.add_argument("--map", default=DEFAULT_MAP, help=f"map (default {DEFAULT_MAP})")
+    args = parser.parse_args(argv)
+    try:
+        return args, load_behaviour(args.behaviour), get_arena(args.map)
+    except (OSError, ValueError) as error:
+        print(f"{script}: error: {error}", file=sys.stderr)
+        return None
