@@ -50,12 +50,9 @@ PRESETS = {
 """Preset name -> settings (``argparse`` destinations -> values)."""
 
 _WALK_UP = {"cases": "approach", "curriculum": 300, "curriculum_floor": 0.0}
-SET_PRESETS = {
-    ("strong", "typed"): _WALK_UP,
-    ("strong", "typed-sneak"): _WALK_UP,
-    ("strong", "typed-stealth"): _WALK_UP,
-}
-"""(preset, set) -> the settings that preset changes for that primitive set."""
+SET_PRESETS = {("strong", name): _WALK_UP for name in ("typed", "typed-sneak", "typed-stealth")}
+"""(preset, set) -> the settings that preset changes for that primitive set (the typed
+sets all walk up under ``strong``)."""
 
 DEFAULT_PRESET = "strong"
 """The preset of ``soldier-deap evolve`` and ``experiments/*.py`` unless told otherwise."""

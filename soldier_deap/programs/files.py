@@ -157,7 +157,8 @@ def parse_behaviour(text, source="<behaviour>", set_name=None, rules=DEFAULT_RUL
     elif len(labels) != len(programs):
         unlabeled = next(n for n, _, _ in programs if n not in {m for m, _ in labels})
         raise BehaviourFileError(f"{source}:{unlabeled}: expected 'gene CONTEXT: PROGRAM'")
-    candidates = [set_name] if set_name else ["stack", "typed", "typed-sneak", "typed-stealth"]
+    # every registered set in order, but plain (its programs are also stack programs)
+    candidates = [set_name] if set_name else [s for s in sets.PRIMITIVE_SETS if s != "plain"]
     first_error = None
     for name in candidates:
         try:
