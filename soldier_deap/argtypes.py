@@ -145,6 +145,8 @@ RUN_BOUNDS = {
     "retest": ("--retest", 0, MAX_VALIDATION_BATTLES),
     "checkpoint_every": ("--checkpoint-every", 1, MAX_GENERATIONS),
     "workers": ("--workers", 1, MAX_WORKERS),
+    "screen_battles": ("--screen-battles", 1, MAX_VALIDATION_BATTLES),
+    "finalists": ("--finalists", 1, MAX_POPULATION),
     "validation_battles": ("--validation-battles", 0, MAX_VALIDATION_BATTLES),
     "test_battles": ("--test-battles", 0, MAX_TEST_BATTLES),
     "seed": ("--seed", 0, SEED_LIMIT - 1),

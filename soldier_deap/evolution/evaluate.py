@@ -249,28 +249,6 @@ def _outcomes_of(individuals, spec, generation, first_battle=None):
     ]
 
 
-def choose_champion(candidates, spec, battles):
-    """Return ``(index, tallies)``: the candidate best on ``battles`` validation battles.
-
-    The hall of fame holds the best fitnesses ever seen, each measured on its own
-    generation's few battles, so its top is partly luck; the champion is the one
-    with the best fitness (the run's fitness function) on battle indices from
-    :data:`soldier_deap.rng.VALIDATION_FIRST_BATTLE`, which are neither training
-    nor test battles. Ties go to the candidate listed first.
-    """
-    from soldier_deap.rng import VALIDATION_FIRST_BATTLE
-
-    if battles < 1 or not candidates:
-        raise ValueError(f"need candidates and battles >= 1, got {len(candidates)}, {battles}")
-    tallies = tallies_of(
-        candidates, replace(spec, battles=battles), 0, first_battle=VALIDATION_FIRST_BATTLE
-    )
-    values = scores.get_fitness(spec.fitness).values
-    fitness = [values(t) for t in tallies]
-    best = max(range(len(candidates)), key=lambda i: (fitness[i], -i))
-    return best, tallies
-
-
 def to_task_item(individual):
     """An individual as it travels in a task: a line, or a tuple of (point, line)."""
     if isinstance(individual, list) and individual and isinstance(individual[0], Gene):

@@ -236,10 +236,34 @@ def add_run_arguments(parser, set_name=DEFAULTS.set_name, fitness=DEFAULTS.fitne
         help=f"evaluation processes without SCOOP (default {d.workers}: in this process)",
     )
     parser.add_argument(
+        "--champion",
+        **option("champion"),
+        help="choose the champion among the hall of fame, or among it and the last population"
+        f" ({_preset_default('champion')})",
+    )
+    parser.add_argument(
+        "--champion-by",
+        **option("champion_by"),
+        help="compare the champion's candidates by the run's fitness or by success"
+        f" ({_preset_default('champion_by')})",
+    )
+    parser.add_argument(
+        "--screen-battles",
+        **option("screen_battles"),
+        help="with --champion population: battles each candidate plays to be a finalist"
+        f" (default {d.screen_battles})",
+    )
+    parser.add_argument(
+        "--finalists",
+        **option("finalists"),
+        help="with --champion population: candidates kept for the validation battles"
+        f" (default {d.finalists})",
+    )
+    parser.add_argument(
         "--validation-battles",
         **option("validation_battles"),
-        help="pick the champion among the hall of fame on this many battles (default"
-        f" {d.validation_battles}; 0: its top)",
+        help="pick the champion among the finalists on this many battles (default"
+        f" {d.validation_battles}; 0: the hall of fame's top)",
     )
     parser.add_argument(
         "--test-battles",

@@ -6,13 +6,15 @@ so an option given on the command line still wins over its preset.
 
 - ``paper``: the settings as the paper writes them and ``RULES.md`` pins them:
   tournaments of two on the staged fitness, 120 battles an evaluation, no
-  islands, no retest; contextual specialization from random trees.
+  islands, no retest; contextual specialization from random trees; the champion
+  chosen by fitness among the hall of fame.
 - ``strong`` (the default): what issue 13's study found best (``docs/quality.md``):
   the ``staged-wins`` fitness, lexicase selection over the generation's battles,
   a population of 1,000; for the strongly typed set (:data:`SET_PRESETS`) also
   the ``approach`` cases and the range curriculum, which lift its soldiers off
   the plateau where they shoot on sight, and which the stack set's soldiers
-  cannot use (they have no distance to the enemy).
+  cannot use (they have no distance to the enemy); the champion chosen by success
+  among the hall of fame and the last population (:mod:`.champion`).
 """
 
 PRESETS = {
@@ -30,6 +32,8 @@ PRESETS = {
         "polish": 0,
         "curriculum": 0,
         "specialize_start": "random",
+        "champion": "hall-of-fame",
+        "champion_by": "fitness",
     },
     "strong": {
         "population": 1000,
@@ -45,6 +49,8 @@ PRESETS = {
         "polish": 0,
         "curriculum": 0,
         "specialize_start": "mutants",
+        "champion": "population",
+        "champion_by": "success",
     },
 }
 """Preset name -> settings (``argparse`` destinations -> values)."""

@@ -23,6 +23,7 @@ from soldier_deap.argtypes import (
     one_line_errors,
 )
 from soldier_deap.atomic import dumps, write_json, write_text
+from soldier_deap.evolution import champion as choice
 from soldier_deap.evolution import folders, parallel
 from soldier_deap.evolution.algorithms import describe, eaSoldier, new_state, polished_individual
 from soldier_deap.evolution.cgp import CGPConfig, cgp_extra_step, make_cgp_toolbox
@@ -37,7 +38,6 @@ from soldier_deap.evolution.checkpoint import (
     read_checkpoint,
     save_checkpoint,
 )
-from soldier_deap.evolution.evaluate import choose_champion
 from soldier_deap.evolution.options import (
     adopt_checkpoint_settings,
     map_names,
@@ -272,6 +272,62 @@ def _note_interrupts(signalled):
         return None
 
 
+def _choose(state, toolbox, settings, result, comments):
+    """The run's champion (:mod:`.champion`); records how it was chosen in ``result``."""
+    started = time.monotonic()
+    extra = []
+    polished = state.extra.get("polished")
+    if polished is not None:
+        extra.append(polished_individual(polished, toolbox))  # the last polish's
+    from_population = settings.champion == "population"
+    pool = choice.champion_pool(
+        state.hall_of_fame, state.population if from_population else (), extra
+    )
+    by, spec = settings.champion_by, toolbox.spec
+    finalists = list(range(len(pool)))
+    if from_population:
+        finalists = choice.screen_candidates(
+            pool, spec, settings.screen_battles, settings.finalists, by
+        )
+    index, tallies = choice.choose_champion(
+        [pool[i] for i in finalists], spec, settings.validation_battles, by
+    )
+    best = pool[finalists[index]]
+    if not best.fitness.valid:  # the polished program: its validation fitness
+        best.fitness.values = get_fitness(toolbox.config.fitness).values(tallies[index])
+    label = f"{spec.fitness} fitness" if by == "fitness" else "success"
+    result["validation"] = {
+        "battles": settings.validation_battles,
+        "by": label,
+        "pool": settings.champion,
+        "candidates": len(pool),
+        "screen_battles": settings.screen_battles if from_population else 0,
+        "chosen": index,
+        "success": [t.wins / t.n for t in tallies],
+        "seconds": time.monotonic() - started,
+    }
+    size = len(state.hall_of_fame)
+    where = (
+        f"hall-of-fame member {finalists[index] + 1} of {size}"
+        if finalists[index] < size
+        else "the last polish's program"
+        if finalists[index] < size + len(extra)
+        else "a member of the last population"
+    )
+    among = (
+        f"best of {len(finalists)} finalists (of {len(pool)} distinct programs of the hall of"
+        f" fame and the last population, {settings.screen_battles} battles each)"
+        if from_population
+        else f"best of {len(pool)}"
+    )
+    not_success = " (not success)" if by == "fitness" else ""
+    comments.append(
+        f"champion: {where}, {among} by {label}{not_success}"
+        f" on {settings.validation_battles} validation battles"
+    )
+    return best
+
+
 def finish(state, toolbox, arena, settings, folder, out, interrupted=False):
     """Save the best program, test it, plot the run; return the dict of ``test.json``."""
     result = {"folder": folder, "generations": state.generation, "elapsed": state.elapsed}
@@ -280,30 +336,7 @@ def finish(state, toolbox, arena, settings, folder, out, interrupted=False):
     best = state.hall_of_fame[0]
     comments = [f"best of {state.generation} generations, seed {settings.seed}, map {settings.map}"]
     if settings.validation_battles:
-        candidates = list(state.hall_of_fame)
-        polished = state.extra.get("polished")
-        if polished is not None and polished not in {str(c) for c in candidates}:
-            candidates.append(polished_individual(polished, toolbox))  # the last polish's
-        index, tallies = choose_champion(candidates, toolbox.spec, settings.validation_battles)
-        best = candidates[index]
-        if not best.fitness.valid:  # the polished program: its validation fitness
-            best.fitness.values = get_fitness(toolbox.config.fitness).values(tallies[index])
-        by = toolbox.spec.fitness  # the run's fitness, not success: the two can disagree
-        result["validation"] = {
-            "battles": settings.validation_battles,
-            "by": f"{by} fitness",
-            "chosen": index,
-            "success": [t.wins / t.n for t in tallies],
-        }
-        which = (
-            f"hall-of-fame member {index + 1} of {len(state.hall_of_fame)}"
-            if index < len(state.hall_of_fame)
-            else "the last polish's program"
-        )
-        comments.append(
-            f"champion: {which}, best of {len(candidates)} by {by} fitness (not success)"
-            f" on {settings.validation_battles} validation battles"
-        )
+        best = _choose(state, toolbox, settings, result, comments)
     best_path = os.path.join(folder, "best.txt")
     behaviour, selector, text = [best], None, None
     if isinstance(toolbox.config, CGPConfig):

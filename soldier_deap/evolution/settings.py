@@ -25,6 +25,7 @@ from soldier_deap.argtypes import (
     share,
 )
 from soldier_deap.evolution.cgp import CGPConfig
+from soldier_deap.evolution.champion import CRITERIA, POOLS
 from soldier_deap.evolution.curriculum import DEFAULT_START_SLOPE
 from soldier_deap.evolution.operators import MUTATIONS
 from soldier_deap.evolution.presets import DEFAULT_PRESET, PRESETS
@@ -145,8 +146,16 @@ class RunSettings:
     """A checkpoint to continue (None: a new run)."""
     workers: int = _field(1, check=positive_int)
     """Evaluation processes without SCOOP (1: in this process)."""
+    champion: str | None = _field(None, choices=POOLS)
+    """Where the champion is chosen: the hall of fame, or it and the last population."""
+    champion_by: str | None = _field(None, choices=CRITERIA)
+    """What the champion is chosen by: the run's fitness, or success."""
+    screen_battles: int = _field(1000, check=positive_int)
+    """With ``champion`` "population": battles a candidate plays to be a finalist."""
+    finalists: int = _field(25, check=positive_int)
+    """With ``champion`` "population": the candidates kept for the validation battles."""
     validation_battles: int = _field(5000, check=non_negative_int)
-    """Battles that pick the champion among the hall of fame (0: its top)."""
+    """Battles that pick the champion among the finalists (0: the hall of fame's top)."""
     test_battles: int = _field(400_000, check=non_negative_int)
     """Battles of the champion's final test (0: none)."""
     test_seed: int = _field(0, check=non_negative_int)

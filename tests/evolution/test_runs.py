@@ -171,9 +171,12 @@ def test_scoop_and_plain_runs_give_the_same_hall_of_fame(tmp_path):
     assert (tmp_path / "a" / "best.txt").exists() and (tmp_path / "a" / "progress.png").exists()
     result = json.loads((tmp_path / "a" / "test.json").read_text())
     assert result["test"]["n"] == 2000
-    # the champion is chosen by the run's fitness (strong preset: staged-wins), and says so
-    assert result["validation"]["by"] == "staged-wins fitness"
-    assert "by staged-wins fitness (not success)" in (tmp_path / "a" / "best.txt").read_text()
+    # the strong preset's champion: by success, among the hall of fame and the last
+    # population; the same one with SCOOP, and best.txt says how it was chosen
+    assert (result["validation"]["by"], result["validation"]["pool"]) == ("success", "population")
+    best = (tmp_path / "a" / "best.txt").read_text()
+    assert "by success on 5000 validation battles" in best
+    assert (tmp_path / "b" / "best.txt").read_text() == best
 
 
 @pytest.mark.parametrize("script", ["base_gp.py", "typed_gp.py"])
@@ -234,7 +237,7 @@ def test_ctrl_c_keeps_the_last_checkpoint_and_the_run_resumes(tmp_path):
 
 
 def test_the_champion_is_the_best_candidate_on_validation_battles():
-    from soldier_deap.evolution.evaluate import choose_champion
+    from soldier_deap.evolution.champion import choose_champion
     from soldier_deap.programs.files import load_behaviour
 
     toolbox = make_toolbox(GPConfig(battles=10), get_arena(), seed=2)
