@@ -288,7 +288,8 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
     ``toolbox`` a :func:`~soldier_deap.evolution.toolbox.make_toolbox` toolbox
     whose ``map`` distributes evaluation in ``chunks`` pieces; ``elites`` best
     of the hall of fame join each new population; ``deadline`` a
-    ``time.monotonic()`` value after which no new generation starts;
+    ``time.monotonic()`` value after which no new generation starts, or a
+    function of the state that returns one (asked after each generation);
     ``on_generation(state, entry)`` is called after each generation with the
     state ready to be checkpointed (the next population, not yet evaluated)
     and the generation's log entry as a plain dict. ``extra_step(population,
@@ -364,6 +365,8 @@ def eaSoldier(  # noqa: N802 - DEAP's naming of algorithms
         state.elapsed += seconds
         if on_generation is not None:
             on_generation(state, logbook_entry(state.logbook, -1))
-        if deadline is not None and time.monotonic() >= deadline:
-            break
+        if deadline is not None:
+            ends = deadline(state) if callable(deadline) else deadline
+            if time.monotonic() >= ends:
+                break
     return state

@@ -33,6 +33,33 @@ SCREEN_FIRST_BATTLE = VALIDATION_FIRST_BATTLE + (1 << 38)
 """First battle index of the screening: above the validation battles, below the test's."""
 
 
+def choice_seconds(settings, generation_seconds, hall_of_fame):
+    """An estimate of the seconds a choice will take, at the pace of a generation.
+
+    A timed run (``--minutes``) stops its generations this long before its
+    budget ends, so the choice, and not only the evolution, fits in it.
+
+    Args:
+        settings: The run's resolved :class:`~.settings.RunSettings`.
+        generation_seconds: The last generation's seconds (its battles, lowering
+            and variation: more than its battles alone, so the estimate errs long).
+        hall_of_fame: The most individuals the run's hall of fame keeps.
+
+    Returns:
+        Seconds (float): the choice's battles over a generation's, times
+        ``generation_seconds``; 0 without validation battles.
+    """
+    if not settings.validation_battles:
+        return 0.0
+    pool = hall_of_fame
+    battles = pool * settings.validation_battles
+    if settings.champion == "population":
+        pool += settings.population
+        battles = pool * settings.screen_battles
+        battles += min(pool, settings.finalists) * settings.validation_battles
+    return generation_seconds * battles / (settings.population * settings.battles)
+
+
 def champion_pool(hall_of_fame, population=(), extra=()):
     """The distinct candidates of a choice, in a fixed order.
 

@@ -262,8 +262,8 @@ def add_run_arguments(parser, set_name=DEFAULTS.set_name, fitness=DEFAULTS.fitne
     parser.add_argument(
         "--validation-battles",
         **option("validation_battles"),
-        help="pick the champion among the finalists on this many battles (default"
-        f" {d.validation_battles}; 0: the hall of fame's top)",
+        help="pick the champion among the finalists on this many battles (0: the hall of"
+        f" fame's top; {_preset_default('validation_battles')})",
     )
     parser.add_argument(
         "--test-battles",

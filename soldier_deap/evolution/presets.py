@@ -34,6 +34,7 @@ PRESETS = {
         "specialize_start": "random",
         "champion": "hall-of-fame",
         "champion_by": "fitness",
+        "validation_battles": 5000,
     },
     "strong": {
         "population": 1000,
@@ -51,6 +52,7 @@ PRESETS = {
         "specialize_start": "mutants",
         "champion": "population",
         "champion_by": "success",
+        "validation_battles": 20000,
     },
 }
 """Preset name -> settings (``argparse`` destinations -> values)."""

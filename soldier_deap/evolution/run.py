@@ -185,13 +185,18 @@ def run(settings, out=sys.stdout):
     deadline = time.monotonic() + 60 * minutes - state.elapsed if minutes else None
     pacer = Pacer(settings.checkpoint_share)
 
+    def generations_end(state):
+        # the budget's end, less what the champion's choice will take after the generations
+        seconds = state.logbook[-1]["seconds"] if len(state.logbook) else 0.0
+        return deadline - choice.choice_seconds(settings, seconds, state.hall_of_fame.maxsize)
+
     def on_generation(state, entry):
         if not settings.quiet:
             # the sooner of what the generations and the minutes leave
             spent = state.elapsed / max(1, state.generation)
             left = [spent * (settings.generations - state.generation)] if capped else []
             if deadline is not None:
-                left.append(max(0.0, deadline - time.monotonic()))
+                left.append(max(0.0, generations_end(state) - time.monotonic()))
             most = settings.generations if capped else None
             line = progress_line(entry, config.fitness, most, min(left))
             print(line, file=out, flush=True)
@@ -225,7 +230,8 @@ def run(settings, out=sys.stdout):
             state, toolbox, settings.generations, settings.minutes, deadline, on_untie, **common
         ):
             eaSoldier(
-                state, toolbox, settings.generations, deadline=deadline, extra_step=extra_step,
+                state, toolbox, settings.generations, extra_step=extra_step,
+                deadline=None if deadline is None else generations_end,
                 **common,
             )  # fmt: skip
     except KeyboardInterrupt:

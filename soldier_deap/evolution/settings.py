@@ -154,7 +154,7 @@ class RunSettings:
     """With ``champion`` "population": battles a candidate plays to be a finalist."""
     finalists: int = _field(25, check=positive_int)
     """With ``champion`` "population": the candidates kept for the validation battles."""
-    validation_battles: int = _field(5000, check=non_negative_int)
+    validation_battles: int | None = _field(None, check=non_negative_int)
     """Battles that pick the champion among the finalists (0: the hall of fame's top)."""
     test_battles: int = _field(400_000, check=non_negative_int)
     """Battles of the champion's final test (0: none)."""

@@ -113,3 +113,31 @@ def test_the_paper_preset_chooses_by_fitness_among_the_hall_of_fame(tmp_path):
     text = json.loads((tmp_path / "test.json").read_text())["validation"]
     assert text["pool"] == "hall-of-fame"
     assert "by staged fitness (not success)" in (tmp_path / "best.txt").read_text()
+
+
+def test_a_timed_run_keeps_the_choices_battles_out_of_its_generations():
+    # the choice plays (pool x screen + finalists x validation) battles, at a generation's pace
+    settings = RunSettings(population=1000, battles=120, screen_battles=1000, finalists=25,
+                           validation_battles=20000, champion="population")  # fmt: skip
+    expected = (1010 * 1000 + 25 * 20000) / (1000 * 120)
+    assert champion.choice_seconds(settings, 2.0, 10) == pytest.approx(2.0 * expected)
+    paper = dataclasses.replace(settings, champion="hall-of-fame", validation_battles=5000)
+    assert champion.choice_seconds(paper, 2.0, 10) == pytest.approx(2.0 * 10 * 5000 / 120_000)
+    assert champion.choice_seconds(dataclasses.replace(paper, validation_battles=0), 2.0, 10) == 0
+
+
+def test_ea_soldier_asks_a_deadline_function_after_each_generation():
+    from soldier_deap.evolution.algorithms import eaSoldier, new_state
+
+    toolbox = make_toolbox(GPConfig(battles=6), get_arena(), seed=1)
+    state = new_state(toolbox, 12, 1)
+    asked = []
+    eaSoldier(
+        state,
+        toolbox,
+        5,
+        deadline=lambda s: (
+            asked.append(s.generation) or (-1.0 if s.generation >= 2 else float("inf"))
+        ),
+    )
+    assert state.generation == 2 and asked == [1, 2]

@@ -175,7 +175,7 @@ def test_scoop_and_plain_runs_give_the_same_hall_of_fame(tmp_path):
     # population; the same one with SCOOP, and best.txt says how it was chosen
     assert (result["validation"]["by"], result["validation"]["pool"]) == ("success", "population")
     best = (tmp_path / "a" / "best.txt").read_text()
-    assert "by success on 5000 validation battles" in best
+    assert "by success on 20000 validation battles" in best
     assert (tmp_path / "b" / "best.txt").read_text() == best
 
 
