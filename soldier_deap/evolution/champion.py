@@ -118,12 +118,7 @@ def screen_candidates(candidates, spec, battles, keep, by="fitness"):
         raise ValueError(f"need battles >= 1 and keep >= 1, got {battles}, {keep}")
     if len(candidates) <= keep:
         return list(range(len(candidates)))
-    key = ranking(by, spec.fitness)
-    tallies = tallies_of(
-        candidates, replace(spec, battles=battles), 0, first_battle=SCREEN_FIRST_BATTLE
-    )
-    ranked = sorted(range(len(candidates)), key=lambda i: (key(tallies[i]), -i), reverse=True)
-    return ranked[:keep]
+    return _ranked(candidates, spec, battles, SCREEN_FIRST_BATTLE, by)[0][:keep]
 
 
 def choose_champion(candidates, spec, battles, by="fitness"):
@@ -143,9 +138,13 @@ def choose_champion(candidates, spec, battles, by="fitness"):
     """
     if battles < 1 or not candidates:
         raise ValueError(f"need candidates and battles >= 1, got {len(candidates)}, {battles}")
+    order, tallies = _ranked(candidates, spec, battles, VALIDATION_FIRST_BATTLE, by)
+    return order[0], tallies
+
+
+def _ranked(candidates, spec, battles, first_battle, by):
+    """``(order, tallies)``: candidate indices best first (ties: listed first), their tallies."""
     key = ranking(by, spec.fitness)
-    tallies = tallies_of(
-        candidates, replace(spec, battles=battles), 0, first_battle=VALIDATION_FIRST_BATTLE
-    )
-    best = max(range(len(candidates)), key=lambda i: (key(tallies[i]), -i))
-    return best, tallies
+    tallies = tallies_of(candidates, replace(spec, battles=battles), 0, first_battle=first_battle)
+    order = sorted(range(len(candidates)), key=lambda i: (key(tallies[i]), -i), reverse=True)
+    return order, tallies

@@ -298,7 +298,8 @@ def _choose(state, toolbox, settings, result, comments):
     index, tallies = choice.choose_champion(
         [pool[i] for i in finalists], spec, settings.validation_battles, by
     )
-    best = pool[finalists[index]]
+    chosen = finalists[index]
+    best = pool[chosen]
     if not best.fitness.valid:  # the polished program: its validation fitness
         best.fitness.values = get_fitness(toolbox.config.fitness).values(tallies[index])
     label = f"{spec.fitness} fitness" if by == "fitness" else "success"
@@ -313,13 +314,12 @@ def _choose(state, toolbox, settings, result, comments):
         "seconds": time.monotonic() - started,
     }
     size = len(state.hall_of_fame)
-    where = (
-        f"hall-of-fame member {finalists[index] + 1} of {size}"
-        if finalists[index] < size
-        else "the last polish's program"
-        if finalists[index] < size + len(extra)
-        else "a member of the last population"
-    )
+    if chosen < size:
+        where = f"hall-of-fame member {chosen + 1} of {size}"
+    elif chosen < size + len(extra):
+        where = "the last polish's program"
+    else:
+        where = "a member of the last population"
     among = (
         f"best of {len(finalists)} finalists (of {len(pool)} distinct programs of the hall of"
         f" fame and the last population, {settings.screen_battles} battles each)"
