@@ -9,7 +9,7 @@ import dataclasses
 import os
 
 from soldier_deap.argtypes import OneLineParser
-from soldier_deap.cli import report_errors
+from soldier_deap.errors import report_errors
 from soldier_deap.evolution.checkpoint import read_checkpoint
 from soldier_deap.evolution.folders import add_folder_arguments
 from soldier_deap.evolution.options import add_run_arguments

@@ -44,8 +44,8 @@ from soldier_deap.argtypes import non_negative_int, positive_int, positive_minut
 from soldier_deap.atomic import write_json
 from soldier_deap.cli import DEFAULT_TEST_BATTLES
 from soldier_deap.evolution import parallel
+from soldier_deap.evolution.argv import command_line
 from soldier_deap.evolution.checkpoint import CheckpointError, read_checkpoint
-from soldier_deap.evolution.options import command_line
 from soldier_deap.evolution.presets import PRESETS
 from soldier_deap.evolution.run import run
 from soldier_deap.evolution.techniques import settings_for

@@ -25,8 +25,8 @@ from soldier_deap.arena import shipped_maps
 from soldier_deap.argtypes import non_negative_int, positive_int, positive_minutes
 from soldier_deap.atomic import write_json
 from soldier_deap.evolution import parallel
+from soldier_deap.evolution.argv import command_line, given_options
 from soldier_deap.evolution.checkpoint import CheckpointError
-from soldier_deap.evolution.options import command_line, given_options
 from soldier_deap.evolution.run import run
 from soldier_deap.evolution.settings import RunSettings
 from soldier_deap.reproduce import study, techniques

@@ -161,7 +161,8 @@ def test_a_second_invocation_runs_nothing_and_an_unfinished_run_resumes(pipeline
 
 
 def test_each_technique_runs_the_settings_of_its_experiment_script():
-    from soldier_deap.evolution.options import command_line, resolve_preset, technique_parser
+    from soldier_deap.evolution.argv import command_line
+    from soldier_deap.evolution.options import resolve_preset, technique_parser
     from soldier_deap.evolution.presets import PRESETS
     from soldier_deap.evolution.run import as_settings
     from soldier_deap.evolution.techniques import settings_for
@@ -195,7 +196,7 @@ def test_the_default_budget():
 
 def test_a_resumed_run_keeps_its_whole_budget_of_minutes(monkeypatch):
     # --minutes is a run's whole budget; the run counts the time its checkpoint has spent
-    from soldier_deap.evolution.options import command_line
+    from soldier_deap.evolution.argv import command_line
 
     def budget_argv(args, checkpoint):  # as a run's record keeps it
         return command_line(paper_tables.run_budget(args, checkpoint))

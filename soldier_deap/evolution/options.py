@@ -6,9 +6,8 @@ default, type and choices those of a :class:`~.settings.RunSettings` field;
 :func:`resolve_preset` fills what the command line left open from ``--preset``;
 :func:`run_config` turns the settings into a :class:`~.toolbox.GPConfig` or
 :class:`~.cgp.CGPConfig`, and :func:`run_meta` into the description a
-checkpoint keeps (a resume must match it). :func:`command_line` writes
-settings as the options that give them (what a study's record keeps), and
-:func:`given_options` reads the settings that some options give.
+checkpoint keeps (a resume must match it). Settings written as options and
+read back: :mod:`.argv`.
 """
 
 import argparse
@@ -495,64 +494,3 @@ def technique_parser(name, description=None, prog=None):
     if technique.context is not None:
         add_cgp_arguments(parser, own["context"], own["evolve_contexts"])
     return parser
-
-
-def settings_parser():
-    """An ``argparse`` parser of every option of a run: every field of :class:`RunSettings`."""
-    parser = argparse.ArgumentParser(add_help=False)
-    add_run_arguments(parser)
-    add_cgp_arguments(parser, context=None)  # no context: plain GP
-    from soldier_deap.evolution.folders import add_folder_arguments
-
-    return add_folder_arguments(parser)
-
-
-def _text(value):
-    # an option's value as the command line writes it, read back to the same value
-    if isinstance(value, tuple):
-        return ",".join(map(str, value))
-    if isinstance(value, float):
-        short = f"{value:g}"
-        return short if float(short) == value else repr(value)
-    return str(value)
-
-
-def command_line(fields):
-    """The options that set ``fields`` (:class:`RunSettings` field -> value), in their order.
-
-    What a record keeps of a run made from settings: a script's parser reads
-    them back to the same values (``quiet=False`` and ``None``, the preset's,
-    give no option). ``command_line({"seed": 3, "minutes": 4.0, "quiet": True})``
-    is ``["--seed", "3", "--minutes", "4", "--quiet"]``.
-    """
-    actions = {action.dest: action for action in settings_parser()._actions}
-    argv = []
-    for name, value in fields.items():
-        if name not in actions:
-            raise ValueError(f"{name!r} is not a setting of a run")
-        action = actions[name]
-        flag = action.option_strings[0]
-        if isinstance(action, argparse.BooleanOptionalAction):
-            argv.append(flag if value else action.option_strings[1])
-        elif action.nargs == 0:  # --quiet, --overwrite
-            argv += [flag] if value else []
-        elif value is not None:
-            argv += [flag, _text(value)]
-    return argv
-
-
-def given_options(argv):
-    """The settings that the options ``argv`` give (field -> value), and only those.
-
-    The options are checked as the command line checks them (``ValueError``
-    with argparse's message).
-    """
-    parser = settings_parser()
-    for action in parser._actions:
-        action.default = argparse.SUPPRESS  # an option not given sets nothing
-
-    def error(message):
-        raise ValueError(f"options {' '.join(argv)!r}: {message}")
-
-    parser.error = error
-    return vars(parser.parse_args(argv))

@@ -379,7 +379,7 @@ def main(argv=None, technique="stack", description=None):
     """
     parser = technique_parser(technique, description)
     folders.add_folder_arguments(one_line_errors(parser))
-    from soldier_deap.cli import report_errors
+    from soldier_deap.errors import report_errors
 
     def session():
         args = parser.parse_args(argv)

@@ -5,7 +5,7 @@ import signal
 
 import pytest
 
-from soldier_deap.cli import report_errors
+from soldier_deap.errors import report_errors
 
 
 def _raise(error):

@@ -9,13 +9,14 @@ import soldier_deap
 from soldier_deap.arena import get_arena
 from soldier_deap.evolution import folders, options
 from soldier_deap.evolution import settings as settings_module
+from soldier_deap.evolution.argv import settings_parser
 from soldier_deap.evolution.checkpoint import (
     CheckpointError,
     load_checkpoint,
     read_checkpoint,
     save_checkpoint,
 )
-from soldier_deap.evolution.options import settings_parser, technique_parser
+from soldier_deap.evolution.options import technique_parser
 from soldier_deap.evolution.run import run
 from soldier_deap.evolution.settings import DEFAULTS, RunSettings
 from soldier_deap.evolution.techniques import TECHNIQUES, script_fitness
