@@ -105,3 +105,18 @@ def test_a_runs_command_line_is_its_settings(tmp_path):
     assert quality.run_settings("strong-40", 7, args, None)[0].battles == 9  # the study's wins
     assert quality.run_settings("strong-2000", 7, args, None)[0].population == 2000
     assert quality.run_settings("strong-3maps", 7, args, None)[0].map == "paper,bunker,corridors"
+
+
+def test_every_configuration_is_a_run_the_command_line_makes(tmp_path):
+    # each named configuration's options parse (a typo in one would stop a study mid-way),
+    # and its settings are the ones its recorded command line gives a script
+    from soldier_deap.evolution.options import add_cgp_arguments, add_run_arguments
+    from soldier_deap.evolution.run import as_settings
+
+    parser = add_cgp_arguments(add_run_arguments(argparse.ArgumentParser()), context=None)
+    args = quality.parse_args(["--out", str(tmp_path), "--seeds", "7"])
+    for name, (_, options) in study.CONFIGS.items():
+        settings, argv = quality.run_settings(name, 7, args, None)
+        assert settings == as_settings(parser.parse_args(argv)), name
+        maps = [options[i + 1] for i, option in enumerate(options) if option == "--map"]
+        assert settings.map == (maps[-1] if maps else args.map), name

@@ -231,6 +231,11 @@ CONFIGS = {
         " curriculum, trained on `paper`, `bunker` and `corridors` (tested on `paper`)",
         _strong("--set", "typed", *_APPROACH_RANGE, "--map", "paper,bunker,corridors"),
     ),
+    "strong-sneak-approach-range-3maps": (
+        "the main job's defaults (`typed-sneak`, the `approach` cases, the range curriculum)"
+        " trained on `paper`, `bunker` and `corridors` (tested on `paper`)",
+        _strong("--set", "typed-sneak", *_APPROACH_RANGE, "--map", "paper,bunker,corridors"),
+    ),
     "strong-3maps": (
         "the `strong` preset trained on `paper`, `bunker` and `corridors` (tested on `paper`)",
         _strong("--map", "paper,bunker,corridors"),
