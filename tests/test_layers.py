@@ -14,10 +14,10 @@ LAYERS = [
     {"programs", "examples"},
     {"engine"},
     {"review", "envs"},
-    {"evolution"},
+    {"evolution", "errors"},  # errors: how a run and a command report (it asks parallel)
     {"reproduce", "cli"},
 ]  # fmt: skip
-EXCEPTIONS = {("evolution/run.py", "cli")}  # a run reports its errors as the command line does
+EXCEPTIONS = set()  # (module, part) pairs allowed to import up a layer: none now
 
 
 def layer_of(part):
