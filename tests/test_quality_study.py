@@ -110,10 +110,10 @@ def test_a_runs_command_line_is_its_settings(tmp_path):
 def test_every_configuration_is_a_run_the_command_line_makes(tmp_path):
     # each named configuration's options parse (a typo in one would stop a study mid-way),
     # and its settings are the ones its recorded command line gives a script
-    from soldier_deap.evolution.options import add_cgp_arguments, add_run_arguments
+    from soldier_deap.evolution.argv import settings_parser
     from soldier_deap.evolution.run import as_settings
 
-    parser = add_cgp_arguments(add_run_arguments(argparse.ArgumentParser()), context=None)
+    parser = settings_parser()  # every option of a run, as a script reads them
     args = quality.parse_args(["--out", str(tmp_path), "--seeds", "7"])
     for name, (_, options) in study.CONFIGS.items():
         settings, argv = quality.run_settings(name, 7, args, None)
