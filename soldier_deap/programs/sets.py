@@ -1,12 +1,14 @@
 """The soldier primitive sets, as DEAP ``PrimitiveSetTyped`` objects built by factories.
 
-Three sets (RULES section 7):
+The paper's three sets (RULES section 7), and ours that add a node to one:
 
 - ``plain``: Table 1 of the paper; every node returns a float.
 - ``stack``: Tables 1 and 2 (IHaveBeen / IWannaGo stacks, DO nodes, IFXGT...).
 - ``typed``: the strongly typed variant (``docs/programs.md``): conditions are
   booleans, actions are their own type (so the main tree always chooses one),
   cells are values, numbers are floats.
+- ``typed-sneak``, ``typed-stealth``, ``stack-sneak``: the typed or stack set and
+  SNEAK_UP (and I_CAN_SNEAK_UP), ``docs/programs.md``.
 
 Every tree's root is ``RETURN`` with five children: the main tree and the bodies
 of ADF1..ADF4. Node parameters (register index, relative direction, coordinate
@@ -246,6 +248,12 @@ nodes, so it is a set of its own and the typed set's seeds make what they made."
 TYPED_STEALTH_NODES = {**TYPED_SNEAK_NODES, "I_CAN_SNEAK_UP": ((), _B)}
 """The typed-sneak set and I_CAN_SNEAK_UP (``docs/programs.md``), a set of its own in turn."""
 
+STACK_SNEAK_NODES = {**STACK_NODES, "SNEAK_UP": ((), _N)}
+"""The stack set and SNEAK_UP (``docs/programs.md``), an action that, as every stack-set
+action, returns 0.0 and ends the run: the stack set's walk-up in one node (its own takes 47,
+``docs/quality.md``, session 10). Registered after the stack set's nodes, so the stack set's
+seeds make what they made."""
+
 ADF_NAMES = ("ADF1", "ADF2", "ADF3", "ADF4")
 
 
@@ -312,12 +320,18 @@ def make_typed_stealth_set(rules=DEFAULT_RULES):
     return _build("typed-stealth", TYPED_STEALTH_NODES, Action, rules)
 
 
+def make_stack_sneak_set(rules=DEFAULT_RULES):
+    """Return a new ``stack-sneak`` set: the stack set and the action SNEAK_UP."""
+    return _build("stack-sneak", STACK_SNEAK_NODES, Number, rules)
+
+
 PRIMITIVE_SETS = {
     "plain": make_plain_set,
     "stack": make_stack_set,
     "typed": make_typed_set,
     "typed-sneak": make_typed_sneak_set,
     "typed-stealth": make_typed_stealth_set,
+    "stack-sneak": make_stack_sneak_set,
 }
 """Registry of primitive set factories by name."""
 

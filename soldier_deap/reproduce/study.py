@@ -164,6 +164,16 @@ CONFIGS = {
         " I_CAN_SNEAK_UP: whether SNEAK_UP's step begins a path the enemy does not see)",
         _strong("--set", "typed-stealth", *_APPROACH_RANGE),
     ),
+    "strong-stack-sneak": (
+        "the `strong` preset with the `stack-sneak` set (the stack set and SNEAK_UP: the stack"
+        " set's walk-up in one node)",
+        _strong("--set", "stack-sneak"),
+    ),
+    "strong-stack-sneak-approach-range": (
+        "the `stack-sneak` set with the typed sets' walk-up settings (the `approach` cases,"
+        " the range curriculum)",
+        _strong("--set", "stack-sneak", *_APPROACH_RANGE),
+    ),
     "strong-polish": (
         "the `strong` preset, the best program polished every 100 generations (every guard"
         " edit of its actions raced on common battles, the winner kept)",

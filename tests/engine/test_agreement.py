@@ -119,15 +119,29 @@ STEALTH_TREES = [
     "IF(X_GT(10), MOVE_FORWARD, MOVE_TO(TARGET_POSITION(0, 9))))))), 0.0, 0.0, 0.0, 0.0)",
 ]
 
+STACK_SNEAK_TREES = [
+    # shoots from close in or when seen, walks up by SNEAK_UP otherwise, explores before
+    "RETURN(IF_I_CAN_SEE_IT(IF_WE_SEE_EACH_OTHER(SHOOT, DO_TWO(1, SHOOT, SNEAK_UP)), "
+    "IF_I_HAVE_SEEN_IT(DO_TWO(0, TURN_RIGHT, SNEAK_UP), DO_TWO(0, TURN_LEFT, IF_I_CAN_SEE_IT("
+    "SNEAK_UP, IF_IWG_CLOSE(DO_TWO(0, POP_IWG, PUSH_TARGET_POSITION(0, 9)), MOVE_TO_IWG))))), "
+    "0.0, 0.0, 0.0, 0.0)",
+    # SNEAK_UP as a number inside arithmetic and an ADF body: the run ends there
+    "RETURN(IFGTZ(SUBTRACT(MY_Y_POS, 9.5), IF_I_HAVE_SEEN_IT(ADD(ADF1, SHOOT), "
+    "MOVE_FORWARD), DO_THREE(0, TURN_LEFT, IF_I_CAN_SEE_IT(SHOOT, TURN_RIGHT), "
+    "IFXGT(10, ADF1, MOVE_BACKWARD))), IF_I_HAVE_HURT_IT(SHOOT, SNEAK_UP), 0.0, 0.0, 0.0)",
+]
+
 HAND_TREES = {
     "plain": PLAIN_TREES,
     "stack": STACK_TREES,
     "typed": TYPED_TREES,
     "typed-sneak": SNEAK_TREES,
     "typed-stealth": STEALTH_TREES,
+    "stack-sneak": STACK_SNEAK_TREES,
 }
 INCLUDED = {  # trees of a set in another
     "stack": PLAIN_TREES,
+    "stack-sneak": PLAIN_TREES + STACK_TREES,
     "typed-sneak": TYPED_TREES,
     "typed-stealth": TYPED_TREES + SNEAK_TREES,
 }
