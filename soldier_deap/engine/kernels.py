@@ -374,6 +374,9 @@ def play_block(prog, sel, tab, rl, seed_mix, who, battles, first, jobs, k, block
                             cell = np.int64(vstack[sp])
                         if cell != NO_CELL:
                             v = distance(cell_xy, gcell, cell)
+                    elif op == L.DIST_ENEMY:
+                        if ecell != NO_CELL:
+                            v = distance(cell_xy, gcell, ecell)
                     elif op == L.POP:
                         if slen[a] > 0:
                             slen[a] -= 1

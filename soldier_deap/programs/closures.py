@@ -197,6 +197,11 @@ def DISTANCE_TO_IWG(b):  # noqa: N802
     return b.distance_to(b.top(b.good.iwg))
 
 
+def DISTANCE_TO_ENEMY(b):  # noqa: N802
+    """``stack-stalk``: Euclidean distance to the enemy's cell as last seen, 0.0 before."""
+    return b.distance_to(b.enemy_last_seen())
+
+
 # -- turns: they take effect at once, and the soldier looks after each -------
 
 

@@ -84,6 +84,7 @@ def _rows():
         "PUSH_SAFE_POSITION": ("PUSH_SAFE", 0),
         "DISTANCE_TO_IHB": ("DIST_TOP", codes.IHB),
         "DISTANCE_TO_IWG": ("DIST_TOP", codes.IWG),
+        "DISTANCE_TO_ENEMY": ("DIST_ENEMY", 0),
         "POP_IHB": ("POP", codes.IHB),
         "POP_IWG": ("POP", codes.IWG),
         "MY_POSITION": ("CELL_MY", 0),

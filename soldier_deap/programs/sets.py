@@ -7,8 +7,8 @@ The paper's three sets (RULES section 7), and ours that add a node to one:
 - ``typed``: the strongly typed variant (``docs/programs.md``): conditions are
   booleans, actions are their own type (so the main tree always chooses one),
   cells are values, numbers are floats.
-- ``typed-sneak``, ``typed-stealth``, ``stack-sneak``: the typed or stack set and
-  SNEAK_UP (and I_CAN_SNEAK_UP), ``docs/programs.md``.
+- ``typed-sneak``, ``typed-stealth``, ``stack-sneak``, ``stack-stalk``: the typed or
+  stack set and SNEAK_UP (and I_CAN_SNEAK_UP, or DISTANCE_TO_ENEMY), ``docs/programs.md``.
 
 Every tree's root is ``RETURN`` with five children: the main tree and the bodies
 of ADF1..ADF4. Node parameters (register index, relative direction, coordinate
@@ -254,6 +254,12 @@ action, returns 0.0 and ends the run: the stack set's walk-up in one node (its o
 ``docs/quality.md``, session 10). Registered after the stack set's nodes, so the stack set's
 seeds make what they made."""
 
+STACK_STALK_NODES = {**STACK_SNEAK_NODES, "DISTANCE_TO_ENEMY": ((), _N)}
+"""The stack-sneak set and DISTANCE_TO_ENEMY (``docs/programs.md``): the stack set has no
+distance to the enemy, so a walk-up by SNEAK_UP could not tell when to stop and shoot; with
+it, ``IFGTZ(SUBTRACT(DISTANCE_TO_ENEMY, 1.5), SNEAK_UP, SHOOT)`` is the typed set's
+walk-up."""
+
 ADF_NAMES = ("ADF1", "ADF2", "ADF3", "ADF4")
 
 
@@ -325,6 +331,11 @@ def make_stack_sneak_set(rules=DEFAULT_RULES):
     return _build("stack-sneak", STACK_SNEAK_NODES, Number, rules)
 
 
+def make_stack_stalk_set(rules=DEFAULT_RULES):
+    """Return a new ``stack-stalk`` set: the stack-sneak set and DISTANCE_TO_ENEMY."""
+    return _build("stack-stalk", STACK_STALK_NODES, Number, rules)
+
+
 PRIMITIVE_SETS = {
     "plain": make_plain_set,
     "stack": make_stack_set,
@@ -332,6 +343,7 @@ PRIMITIVE_SETS = {
     "typed-sneak": make_typed_sneak_set,
     "typed-stealth": make_typed_stealth_set,
     "stack-sneak": make_stack_sneak_set,
+    "stack-stalk": make_stack_stalk_set,
 }
 """Registry of primitive set factories by name."""
 

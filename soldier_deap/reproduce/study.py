@@ -174,6 +174,16 @@ CONFIGS = {
         " the range curriculum)",
         _strong("--set", "stack-sneak", *_APPROACH_RANGE),
     ),
+    "strong-stack-stalk": (
+        "the `strong` preset with the `stack-stalk` set (`stack-sneak` and DISTANCE_TO_ENEMY:"
+        " a walk-up that can tell when to stop and shoot)",
+        _strong("--set", "stack-stalk"),
+    ),
+    "strong-stack-stalk-approach-range": (
+        "the `stack-stalk` set with the typed sets' walk-up settings (the `approach` cases,"
+        " the range curriculum)",
+        _strong("--set", "stack-stalk", *_APPROACH_RANGE),
+    ),
     "strong-polish": (
         "the `strong` preset, the best program polished every 100 generations (every guard"
         " edit of its actions raced on common battles, the winner kept)",

@@ -123,12 +123,23 @@ STACK_SNEAK_TREES = [
     # shoots from close in or when seen, walks up by SNEAK_UP otherwise, explores before
     "RETURN(IF_I_CAN_SEE_IT(IF_WE_SEE_EACH_OTHER(SHOOT, DO_TWO(1, SHOOT, SNEAK_UP)), "
     "IF_I_HAVE_SEEN_IT(DO_TWO(0, TURN_RIGHT, SNEAK_UP), DO_TWO(0, TURN_LEFT, IF_I_CAN_SEE_IT("
-    "SNEAK_UP, IF_IWG_CLOSE(DO_TWO(0, POP_IWG, PUSH_TARGET_POSITION(0, 9)), MOVE_TO_IWG))))), "
+    "SNEAK_UP, IFGTZ(SUBTRACT(DISTANCE_TO_IWG, 1.5), MOVE_TO_IWG, DO_THREE(0, TURN_RIGHT, "
+    "PUSH_TARGET_POSITION(1, 19), MOVE_TO_IWG)))))), "
     "0.0, 0.0, 0.0, 0.0)",
     # SNEAK_UP as a number inside arithmetic and an ADF body: the run ends there
     "RETURN(IFGTZ(SUBTRACT(MY_Y_POS, 9.5), IF_I_HAVE_SEEN_IT(ADD(ADF1, SHOOT), "
     "MOVE_FORWARD), DO_THREE(0, TURN_LEFT, IF_I_CAN_SEE_IT(SHOOT, TURN_RIGHT), "
     "IFXGT(10, ADF1, MOVE_BACKWARD))), IF_I_HAVE_HURT_IT(SHOOT, SNEAK_UP), 0.0, 0.0, 0.0)",
+]
+
+STACK_STALK_TREES = [
+    # the typed stalker's walk-up in the stack set: sneak up unseen, shoot from close in
+    "RETURN(IF_I_CAN_SEE_IT(IF_WE_SEE_EACH_OTHER(SHOOT, IFGTZ(SUBTRACT(DISTANCE_TO_ENEMY, "
+    "1.5), SNEAK_UP, SHOOT)), IF_I_HAVE_SEEN_IT(IFGTZ(SUBTRACT(DISTANCE_TO_ENEMY, 4.0), "
+    "SNEAK_UP, DO_TWO(0, TURN_TO_IWG, SHOOT)), DO_TWO(0, TURN_LEFT, IF_I_CAN_SEE_IT(SHOOT, "
+    "IFGTZ(SUBTRACT(DISTANCE_TO_IWG, 1.5), MOVE_TO_IWG, DO_THREE(0, TURN_RIGHT, "
+    "PUSH_TARGET_POSITION(1, 19), MOVE_TO_IWG)))))), "
+    "STORE_IN_REGISTER(4, DISTANCE_TO_ENEMY), 0.0, 0.0, 0.0)",
 ]
 
 HAND_TREES = {
@@ -138,10 +149,12 @@ HAND_TREES = {
     "typed-sneak": SNEAK_TREES,
     "typed-stealth": STEALTH_TREES,
     "stack-sneak": STACK_SNEAK_TREES,
+    "stack-stalk": STACK_STALK_TREES,
 }
 INCLUDED = {  # trees of a set in another
     "stack": PLAIN_TREES,
     "stack-sneak": PLAIN_TREES + STACK_TREES,
+    "stack-stalk": PLAIN_TREES + STACK_TREES + STACK_SNEAK_TREES,
     "typed-sneak": TYPED_TREES,
     "typed-stealth": TYPED_TREES + SNEAK_TREES,
 }

@@ -6,7 +6,7 @@ there with its facing as last seen; where there is none, it steps as
 MOVE_TO(ENEMY_POSITION); before the enemy is seen it does not move.
 """
 
-from .situations import NEVER_HIT, E, N, S, W, scene, xy
+from .situations import NEVER_HIT, E, N, S, W, cell, scene, xy
 
 # b (5,2) faces south; g (9,3) is outside its cone (76 degrees off its facing) and sees
 # it facing west. The straight walk to b passes (7,3), 63 degrees off b's facing: seen.
@@ -123,3 +123,41 @@ def test_i_can_sneak_up_reads_the_facing_as_last_seen():
     b.good.facing = E  # looks away: its start-of-run look sees nothing
     assert b.step()["action"] == "NOTHING"
     assert b.good.registers[2] == float(E)
+
+
+# DISTANCE_TO_ENEMY, the stack-stalk set's number: the distance to the enemy as last seen
+STALK = "stack-stalk"
+MEASURE = "STORE_IN_REGISTER(3, DISTANCE_TO_ENEMY)"
+
+
+def test_distance_to_enemy_is_the_distance_to_its_cell_once_seen():
+    b = scene(FLANK, good=W, bad=S, main=MEASURE, pset=STALK, rules=NEVER_HIT)
+    b.step()
+    assert b.good.seen
+    assert b.good.registers[3] == b.arena.distance(b.marks["g"], b.marks["b"]) == 17**0.5
+
+
+def test_distance_to_enemy_is_zero_before_the_enemy_is_seen():
+    b = scene(FLANK, good=E, bad=S, main=MEASURE, pset=STALK, rules=NEVER_HIT)
+    b.good.registers[3] = 7.0
+    b.step()
+    assert not b.good.seen and b.good.registers[3] == 0.0
+
+
+def test_distance_to_enemy_measures_from_where_i_stand_to_where_it_was_seen():
+    b = scene(FLANK, good=W, bad=S, main=MEASURE, pset=STALK, rules=NEVER_HIT)
+    b.look()
+    b.good.cell, b.good.facing = cell(b, 8, 2), E  # looking away: unseen now
+    b.step()
+    assert not b.good_sees() and b.good.registers[3] == 3.0
+
+
+def test_a_stack_stalker_walks_up_hidden_then_shoots():
+    main = "IFGTZ(SUBTRACT(DISTANCE_TO_ENEMY, 1.5), SNEAK_UP, SHOOT)"
+    b = scene(FLANK, good=W, bad=S, main=main, pset=STALK, rules=NEVER_HIT)
+    actions, cells = [], []
+    for _ in range(4):
+        actions.append(b.step()["action"])
+        cells.append(xy(b, b.good.cell))
+    assert actions == ["SNEAK_UP", "SNEAK_UP", "SNEAK_UP", "SHOOT"]
+    assert cells[:3] == [(8, 3), (7, 2), (6, 2)]  # the hidden walk of SNEAK_UP above
