@@ -10,11 +10,12 @@ so an option given on the command line still wins over its preset.
   chosen by fitness among the hall of fame.
 - ``strong`` (the default): what issue 13's study found best (``docs/quality.md``):
   the ``staged-wins`` fitness, lexicase selection over the generation's battles,
-  a population of 1,000; for the strongly typed set (:data:`SET_PRESETS`) also
-  the ``approach`` cases and the range curriculum, which lift its soldiers off
-  the plateau where they shoot on sight, and which the stack set's soldiers
-  cannot use (they have no distance to the enemy); the champion chosen by success
-  among the hall of fame and the last population (:mod:`.champion`).
+  a population of 1,000; for the strongly typed sets and the stack sets with
+  SNEAK_UP (:data:`SET_PRESETS`) also the ``approach`` cases and the range
+  curriculum, which lift their soldiers off the plateau where they shoot on sight,
+  and which the stack set's own soldiers cannot use (they cannot walk up); the
+  champion chosen by success among the hall of fame and the last population
+  (:mod:`.champion`).
 """
 
 PRESETS = {
@@ -58,9 +59,12 @@ PRESETS = {
 """Preset name -> settings (``argparse`` destinations -> values)."""
 
 _WALK_UP = {"cases": "approach", "curriculum": 300, "curriculum_floor": 0.0}
-SET_PRESETS = {("strong", name): _WALK_UP for name in ("typed", "typed-sneak", "typed-stealth")}
+_WALKERS = ("typed", "typed-sneak", "typed-stealth", "stack-sneak", "stack-stalk")
+SET_PRESETS = {("strong", name): _WALK_UP for name in _WALKERS}
 """(preset, set) -> the settings that preset changes for that primitive set (the typed
-sets all walk up under ``strong``)."""
+sets and the stack sets with SNEAK_UP all walk up under ``strong``; for ``stack-sneak`` the
+settings gave 71.1% where the strong preset's own gave 64.5%, seed 801, ``docs/quality.md``,
+session 19)."""
 
 DEFAULT_PRESET = "strong"
 """The preset of ``soldier-deap evolve`` and ``experiments/*.py`` unless told otherwise."""

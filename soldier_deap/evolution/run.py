@@ -216,7 +216,8 @@ def run(settings, out=sys.stdout):
     interrupted = False
     if not settings.quiet and state.generation == 0:
         print(
-            f"{folder}: population {settings.population}, preset {settings.preset}"
+            f"{folder}: the {config.set_name} set, population {settings.population},"
+            f" preset {settings.preset}"
             f" ({config.fitness}, {settings.selection}); the first generation"
             " also compiles the battle engine (numba: up to a minute the first time)",
             file=out,

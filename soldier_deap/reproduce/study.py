@@ -44,11 +44,14 @@ _OWN_FLOOR = str(DEFAULT_RULES.hit_floor)
 _APPROACH_RANGE = ("--cases", "approach", "--curriculum", "300", "--curriculum-floor", "0")
 
 
+# the strong preset's own settings, for a set whose preset walks up (SET_PRESETS)
+_NO_WALK_UP = ("--cases", "staged", "--curriculum", "0", "--curriculum-floor", _OWN_FLOOR)
+
+
 def _strong_typed(*options):
     # the typed set under the `strong` preset as it was before it took the typed set's own
     # settings (session 8): the staged case levels and no curriculum, then ``options``
-    pins = ("--cases", "staged", "--curriculum", "0", "--curriculum-floor", _OWN_FLOOR)
-    return _strong("--set", "typed", *pins, *options)
+    return _strong("--set", "typed", *_NO_WALK_UP, *options)
 
 
 CONFIGS = {
@@ -165,9 +168,9 @@ CONFIGS = {
         _strong("--set", "typed-stealth", *_APPROACH_RANGE),
     ),
     "strong-stack-sneak": (
-        "the `strong` preset with the `stack-sneak` set (the stack set and SNEAK_UP: the stack"
-        " set's walk-up in one node)",
-        _strong("--set", "stack-sneak"),
+        "the `strong` preset's own settings with the `stack-sneak` set (the stack set and"
+        " SNEAK_UP: the stack set's walk-up in one node)",
+        _strong("--set", "stack-sneak", *_NO_WALK_UP),
     ),
     "strong-stack-sneak-approach-range": (
         "the `stack-sneak` set with the typed sets' walk-up settings (the `approach` cases,"
@@ -175,9 +178,9 @@ CONFIGS = {
         _strong("--set", "stack-sneak", *_APPROACH_RANGE),
     ),
     "strong-stack-stalk": (
-        "the `strong` preset with the `stack-stalk` set (`stack-sneak` and DISTANCE_TO_ENEMY:"
-        " a walk-up that can tell when to stop and shoot)",
-        _strong("--set", "stack-stalk"),
+        "the `strong` preset's own settings with the `stack-stalk` set (`stack-sneak` and"
+        " DISTANCE_TO_ENEMY: a walk-up that can tell when to stop and shoot)",
+        _strong("--set", "stack-stalk", *_NO_WALK_UP),
     ),
     "strong-stack-stalk-approach-range": (
         "the `stack-stalk` set with the typed sets' walk-up settings (the `approach` cases,"

@@ -84,9 +84,9 @@ CASES = {
     "behaviour missing": (
         ["show", "nothere.txt"],
         "soldier-deap: error: no behaviour file 'nothere.txt' (shipped examples by name:"
-        " champion_sneaker, champion_stack, champion_stealth, champion_three_maps, champion_typed,"
-        " champion_walker, idle, scout, stealth_plan, turn_and_shoot, typed_scout, typed_sneaker,"
-        " typed_stalker, wall_walker)",
+        " champion_sneaker, champion_stack, champion_stalker, champion_stealth,"
+        " champion_three_maps, champion_typed, champion_walker, idle, scout, stealth_plan,"
+        " turn_and_shoot, typed_scout, typed_sneaker, typed_stalker, wall_walker)",
     ),
     "5000-digit parameter": (
         ["show", "long.txt"],

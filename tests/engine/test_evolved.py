@@ -96,6 +96,7 @@ def test_equal_hashes_are_confirmed_row_by_row(monkeypatch):
     [
         "champion_sneaker",
         "champion_stack",
+        "champion_stalker",
         "champion_stealth",
         "champion_three_maps",
         "champion_typed",

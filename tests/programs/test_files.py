@@ -130,7 +130,7 @@ def test_stage_genes_need_one_gene_per_stage():
 
 
 def test_missing_file_lists_the_examples():
-    listed = "shipped examples by name: champion_sneaker, champion_stack, champion_stealth,"
+    listed = "shipped examples by name: champion_sneaker, champion_stack, champion_stalker,"
     with pytest.raises(FileNotFoundError, match=listed):
         load_behaviour("no/such/file.txt")
 
