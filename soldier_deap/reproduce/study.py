@@ -54,6 +54,21 @@ def _strong_typed(*options):
     return _strong("--set", "typed", *_NO_WALK_UP, *options)
 
 
+def _walker_configs(set_name, what):
+    # a set with SNEAK_UP under the strong preset's own settings, and with the walk-up ones
+    return {
+        f"strong-{set_name}": (
+            f"the `strong` preset's own settings with the `{set_name}` set {what}",
+            _strong("--set", set_name, *_NO_WALK_UP),
+        ),
+        f"strong-{set_name}-approach-range": (
+            f"the `{set_name}` set with the typed sets' walk-up settings (the `approach`"
+            " cases, the range curriculum)",
+            _strong("--set", set_name, *_APPROACH_RANGE),
+        ),
+    }
+
+
 CONFIGS = {
     "paper": ("the paper's settings: staged fitness, tournaments of 2", ["--preset", "paper"]),
     "wins": ("staged-wins fitness (find, then win), tournaments of 2", _wins()),
@@ -167,25 +182,12 @@ CONFIGS = {
         " I_CAN_SNEAK_UP: whether SNEAK_UP's step begins a path the enemy does not see)",
         _strong("--set", "typed-stealth", *_APPROACH_RANGE),
     ),
-    "strong-stack-sneak": (
-        "the `strong` preset's own settings with the `stack-sneak` set (the stack set and"
-        " SNEAK_UP: the stack set's walk-up in one node)",
-        _strong("--set", "stack-sneak", *_NO_WALK_UP),
+    **_walker_configs(
+        "stack-sneak", "(the stack set and SNEAK_UP: the stack set's walk-up in one node)"
     ),
-    "strong-stack-sneak-approach-range": (
-        "the `stack-sneak` set with the typed sets' walk-up settings (the `approach` cases,"
-        " the range curriculum)",
-        _strong("--set", "stack-sneak", *_APPROACH_RANGE),
-    ),
-    "strong-stack-stalk": (
-        "the `strong` preset's own settings with the `stack-stalk` set (`stack-sneak` and"
-        " DISTANCE_TO_ENEMY: a walk-up that can tell when to stop and shoot)",
-        _strong("--set", "stack-stalk", *_NO_WALK_UP),
-    ),
-    "strong-stack-stalk-approach-range": (
-        "the `stack-stalk` set with the typed sets' walk-up settings (the `approach` cases,"
-        " the range curriculum)",
-        _strong("--set", "stack-stalk", *_APPROACH_RANGE),
+    **_walker_configs(
+        "stack-stalk",
+        "(`stack-sneak` and DISTANCE_TO_ENEMY: a walk-up that can tell when to stop and shoot)",
     ),
     "strong-polish": (
         "the `strong` preset, the best program polished every 100 generations (every guard"
