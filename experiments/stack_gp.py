@@ -1,7 +1,10 @@
 """Stack GP: the stack primitive set (the paper's results section).
 
 Search settings come from ``--preset`` (default ``strong``, the study's best;
-``--preset paper`` for the paper's).
+``--preset paper`` for the paper's). Under ``strong``, unless ``--set`` says
+otherwise, the run's set is ``stack-stalk``: the stack set with ``SNEAK_UP`` and
+``DISTANCE_TO_ENEMY``, so its soldiers can walk up (``docs/quality.md``, session
+20); ``--set stack`` or ``--preset paper`` runs the paper's stack set.
 
 Run as `python experiments/stack_gp.py` or distributed as `python -m scoop experiments/stack_gp.py`.
 """

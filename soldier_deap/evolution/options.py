@@ -47,7 +47,19 @@ def _preset_default(dest):
     return f"default from --preset: {'; '.join(words)}"
 
 
-def add_run_arguments(parser, set_name=DEFAULTS.set_name, fitness=DEFAULTS.fitness):
+def _set_default(set_name, context=None):
+    # "default S", or, where a preset runs another set in its place, each preset's
+    others = {p: presets.set_of(p, set_name, context) for p in presets.PRESETS}
+    if set(others.values()) == {set_name}:
+        return f"default {set_name}"
+    names = [presets.DEFAULT_PRESET, *sorted(set(presets.PRESETS) - {presets.DEFAULT_PRESET})]
+    words = "; ".join(f"{p} {others[p]}" for p in names)
+    return f"default from --preset: {words}"
+
+
+def add_run_arguments(
+    parser, set_name=DEFAULTS.set_name, fitness=DEFAULTS.fitness, context=DEFAULTS.context
+):
     """Add the options of a GP run to an ``argparse`` parser.
 
     Each option's default, type and choices are those of the
@@ -56,14 +68,15 @@ def add_run_arguments(parser, set_name=DEFAULTS.set_name, fitness=DEFAULTS.fitne
     ``--lexicase-ties``, ``--mutation``, ``--tournament``,
     ``--battles``, ``--islands``, ``--retest``) default to ``None`` and are
     filled from ``--preset`` by :func:`resolve_preset` (``fitness``, when given,
-    is the script's own default and wins over the preset's).
+    is the script's own default and wins over the preset's). ``context`` is the
+    script's context kind (``None``: no contexts), for ``--set``'s help words.
     """
     d = DEFAULTS
     parser.add_argument(
         "--set",
         dest="set_name",
         **option("set_name", default=Unset(set_name)),
-        help=f"primitive set (default {set_name})",
+        help=f"primitive set ({_set_default(set_name, context)})",
     )
     parser.add_argument(
         "--preset",
@@ -380,12 +393,16 @@ def resolve_preset(args):
     """Fill the search settings of ``args`` left at ``None`` from ``args.preset``.
 
     The preset's settings are those for ``args.set_name``
-    (:func:`.presets.settings_of`).
+    (:func:`.presets.settings_of`); a set left at its default (an
+    :class:`~.settings.Unset`) becomes the one the preset runs in its place
+    (:func:`.presets.set_of`: ``stack-stalk`` for the stack set under ``strong``).
     """
-    preset = presets.settings_of(
-        getattr(args, "preset", None) or presets.DEFAULT_PRESET,
-        getattr(args, "set_name", None) or "stack",
-    )
+    name = getattr(args, "preset", None) or presets.DEFAULT_PRESET
+    set_name = getattr(args, "set_name", None) or "stack"
+    if isinstance(set_name, Unset):  # --set not given: the preset may run another set
+        set_name = Unset(presets.set_of(name, set_name, getattr(args, "context", None)))
+        args.set_name = set_name
+    preset = presets.settings_of(name, set_name)
     for name, value in preset.items():
         if getattr(args, name, None) is None:
             setattr(args, name, value)
@@ -490,7 +507,7 @@ def technique_parser(name, description=None, prog=None):
     parser = argparse.ArgumentParser(
         prog=prog, description=description or f"Evolve a soldier: {technique.label}."
     )
-    add_run_arguments(parser, own["set_name"], own["fitness"])
+    add_run_arguments(parser, own["set_name"], own["fitness"], technique.context)
     if technique.context is not None:
         add_cgp_arguments(parser, own["context"], own["evolve_contexts"])
     return parser

@@ -15,7 +15,8 @@ so an option given on the command line still wins over its preset.
   curriculum, which lift their soldiers off the plateau where they shoot on sight,
   and which the stack set's own soldiers cannot use (they cannot walk up); the
   champion chosen by success among the hall of fame and the last population
-  (:mod:`.champion`).
+  (:mod:`.champion`); and for stack GP's script, unless ``--set`` says otherwise,
+  the ``stack-stalk`` set (:data:`PRESET_SETS`).
 """
 
 PRESETS = {
@@ -66,8 +67,25 @@ sets and the stack sets with SNEAK_UP all walk up under ``strong``; for ``stack-
 settings gave 71.1% where the strong preset's own gave 64.5%, seed 801, ``docs/quality.md``,
 session 19)."""
 
+PRESET_SETS = {("strong", "stack"): "stack-stalk"}
+"""(preset, a script's default set) -> the primitive set that preset runs in its place when
+``--set`` is not given and the run has no contexts: stack GP's script runs ``stack-stalk``
+(the stack set with SNEAK_UP and DISTANCE_TO_ENEMY) under ``strong``, the stack set under
+``paper`` (``docs/quality.md``, sessions 19 and 20). Contextual GP keeps its set."""
+
 DEFAULT_PRESET = "strong"
 """The preset of ``soldier-deap evolve`` and ``experiments/*.py`` unless told otherwise."""
+
+
+def set_of(name, set_name, context=None):
+    """The primitive set preset ``name`` runs for a script whose default is ``set_name``.
+
+    ``context`` is the run's context kind (``None``: no contexts, the only runs a
+    preset gives another set, :data:`PRESET_SETS`).
+    """
+    if context is not None:
+        return set_name
+    return PRESET_SETS.get((name, set_name), set_name)
 
 
 def settings_of(name, set_name="stack"):

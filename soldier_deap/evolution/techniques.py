@@ -83,7 +83,10 @@ def script_settings(technique):
     The other settings are at their defaults (a technique without contexts
     leaves ``context`` at ``None``: plain GP).
     """
-    fields = {"set_name": technique.set_name, "fitness": script_fitness(technique)}
+    from soldier_deap.evolution.settings import Unset  # the table itself stays light
+
+    # Unset: as the script's --set default, the preset may run another set in its place
+    fields = {"set_name": Unset(technique.set_name), "fitness": script_fitness(technique)}
     if technique.context is not None:
         fields.update(context=technique.context, evolve_contexts=technique.evolve_contexts)
     return fields

@@ -10,7 +10,13 @@ from soldier_deap.evolution import curriculum
 from soldier_deap.evolution.algorithms import eaSoldier, logbook_entry, new_state
 from soldier_deap.evolution.cgp import CGPConfig
 from soldier_deap.evolution.evaluate import tallies_of
-from soldier_deap.evolution.options import add_run_arguments, resolve_preset, run_config, run_meta
+from soldier_deap.evolution.options import (
+    add_run_arguments,
+    resolve_preset,
+    run_config,
+    run_meta,
+    technique_parser,
+)
 from soldier_deap.evolution.toolbox import GPConfig, make_toolbox
 from soldier_deap.programs.files import load_behaviour
 from soldier_deap.rules import DEFAULT_RULES, Rules
@@ -74,7 +80,10 @@ def test_a_run_trains_on_the_scheduled_rules_then_on_its_own():
 
 def test_the_curriculum_options_reach_the_run_and_its_checkpoint():
     parser = add_run_arguments(argparse.ArgumentParser())
-    args = resolve_preset(parser.parse_args(["--curriculum", "200", "--curriculum-slope", "0.1"]))
+    stack = ["--set", "stack"]  # a set without walk-up settings of its own
+    args = resolve_preset(
+        parser.parse_args([*stack, "--curriculum", "200", "--curriculum-slope", "0.1"])
+    )
     config = run_config(args)
     assert (config.curriculum, config.curriculum_slope, config.curriculum_floor) == (200, 0.1, None)
     meta = run_meta(args, config)
@@ -83,7 +92,7 @@ def test_the_curriculum_options_reach_the_run_and_its_checkpoint():
     assert run_config(args).curriculum_floor == run_meta(args, run_config(args))["curriculum_floor"]
     assert run_config(args).curriculum_floor == 0.0
     for preset in ("paper", "strong"):
-        assert resolve_preset(parser.parse_args(["--preset", preset])).curriculum == 0
+        assert resolve_preset(parser.parse_args([*stack, "--preset", preset])).curriculum == 0
     with pytest.raises(SystemExit):
         parser.parse_args(["--curriculum-slope", "2"])
 
@@ -118,7 +127,9 @@ def test_the_strong_preset_gives_the_typed_set_the_approach_cases_and_the_range_
         return args.cases, args.curriculum, args.curriculum_floor
 
     assert resolved(["--set", "typed"]) == ("approach", 300, 0.0)
-    assert resolved([]) == resolved(["--set", "plain"]) == ("staged", 0, None)
+    assert resolved(["--set", "stack"]) == resolved(["--set", "plain"]) == ("staged", 0, None)
+    # the default set, under strong the stack-stalk set in the stack set's place, walks up
+    assert resolved([]) == ("approach", 300, 0.0)
     assert resolved(["--set", "typed", "--preset", "paper"]) == ("staged", 0, None)
     # what the command line says still wins over the preset
     assert resolved(["--set", "typed", "--cases", "survive", "--curriculum", "0"])[:2] == (
@@ -136,7 +147,30 @@ def test_the_strong_preset_gives_the_typed_set_the_approach_cases_and_the_range_
     assert resolved(options)[:2] == ("close", 0)
     _, options = CONFIGS["strong-typed-approach-range"]
     assert resolved(options) == resolved(["--set", "typed"])
-    # the stack set's approach-range configuration has the typed set's default settings
+    # the stack set's approach-range configuration has the typed set's default settings (the
+    # study runs a configuration that names no set with the stack set: experiments/quality.py)
     _, options = CONFIGS["strong-approach-range"]
-    assert resolved(options) == ("approach", 300, 0.0)
+    assert resolved(["--set", "stack", *options]) == ("approach", 300, 0.0)
     assert "--set" not in options
+
+
+def test_under_strong_stack_gp_runs_the_stack_stalk_set_unless_told_otherwise():
+    from soldier_deap.evolution import presets
+
+    def resolved(name, *argv):
+        args = resolve_preset(technique_parser(name).parse_args(list(argv)))
+        return args.set_name, args.cases, args.curriculum
+
+    assert resolved("stack") == ("stack-stalk", "approach", 300)
+    assert resolved("stack", "--preset", "paper") == ("stack", "staged", 0)
+    assert resolved("stack", "--set", "stack") == ("stack", "staged", 0)
+    assert resolved("stack", "--set", "typed") == ("typed", "approach", 300)
+    # contextual GP keeps the stack set under every preset
+    assert resolved("cgp-rooms")[0] == resolved("cgp-rooms", "--preset", "paper")[0] == "stack"
+    assert presets.set_of("strong", "stack", context="rooms") == "stack"
+    assert presets.set_of("strong", "typed-sneak") == "typed-sneak"
+    # the script's help says so
+    helps = {a.dest: a.help for a in technique_parser("stack")._actions}
+    assert "strong stack-stalk; paper stack" in helps["set_name"]
+    helps = {a.dest: a.help for a in technique_parser("cgp-rooms")._actions}
+    assert helps["set_name"] == "primitive set (default stack)"

@@ -327,9 +327,15 @@ def test_presets_fill_what_the_command_line_leaves_open():
     )
     args = resolve_preset(parser.parse_args(["--preset", "paper", "--fitness", "points"]))
     assert args.fitness == "points" and args.selection == "tournament"
-    args = resolve_preset(parser.parse_args([]))
+    args = resolve_preset(parser.parse_args(["--set", "stack"]))
     for name, value in presets.PRESETS[presets.DEFAULT_PRESET].items():
         assert getattr(args, name) == value, name
+    # with --set left open, the set the default preset runs in the stack set's place
+    args = resolve_preset(parser.parse_args([]))
+    own = presets.settings_of(
+        presets.DEFAULT_PRESET, presets.set_of(presets.DEFAULT_PRESET, "stack")
+    )
+    assert {name: getattr(args, name) for name in own} == own
     for preset in presets.PRESETS.values():
         assert preset["selection"] in SELECTIONS
         GPConfig(

@@ -170,7 +170,8 @@ def test_a_checkpoint_whose_settings_are_not_valid_is_refused_naming_it(tmp_path
     run(RunSettings(**TINY, out=str(tmp_path / "a"), quiet=True))
     path = tmp_path / "a" / "checkpoint.json"
     data = read_checkpoint(path)
-    state, _ = load_checkpoint(path, make_toolbox(GPConfig(set_name="stack"), get_arena()))
+    own = GPConfig(set_name=data["meta"]["set"])  # the set the default ran (stack-stalk)
+    state, _ = load_checkpoint(path, make_toolbox(own, get_arena()))
     save_checkpoint(path, state, {**data["meta"], "population": -3})  # a whole file, digest too
     with pytest.raises(CheckpointError, match=rf"^{path}: its settings are not valid .*got -3"):
         run(RunSettings(resume=str(path), generations=3, quiet=True))
