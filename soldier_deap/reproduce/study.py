@@ -105,7 +105,10 @@ CONFIGS = {
         "staged-wins fitness, lexicase selection within 4 islands",
         _wins("--selection", "lexicase", "--islands", "4"),
     ),
-    "strong": ("the `strong` preset (the default)", _strong()),
+    "strong": (
+        "the `strong` preset with the paper's stack set (stack GP's default until session 20)",
+        _strong(),
+    ),
     "strong-small": (
         "the `strong` preset, lexicase picking the smallest of the individuals tied on every"
         " battle (bloat control)",
