@@ -26,6 +26,11 @@ from soldier_deap.evolution.toolbox import GPConfig
 from soldier_deap.rules import DEFAULT_RULES
 
 
+def _preset_names():
+    # the presets as help words name them: the default first, then the others by name
+    return [presets.DEFAULT_PRESET, *sorted(set(presets.PRESETS) - {presets.DEFAULT_PRESET})]
+
+
 def _preset_default(dest):
     """The help words of a setting that ``--preset`` fills: its value under each preset.
 
@@ -33,7 +38,7 @@ def _preset_default(dest):
     a primitive set's own value, :data:`.presets.SET_PRESETS`, after its preset's),
     or ``"default V under every --preset"`` when they all agree.
     """
-    names = [presets.DEFAULT_PRESET, *sorted(set(presets.PRESETS) - {presets.DEFAULT_PRESET})]
+    names = _preset_names()
     words = []
     for name in names:
         text = f"{name} {presets.PRESETS[name][dest]}"
@@ -52,8 +57,7 @@ def _set_default(set_name, context=None):
     others = {p: presets.set_of(p, set_name, context) for p in presets.PRESETS}
     if set(others.values()) == {set_name}:
         return f"default {set_name}"
-    names = [presets.DEFAULT_PRESET, *sorted(set(presets.PRESETS) - {presets.DEFAULT_PRESET})]
-    words = "; ".join(f"{p} {others[p]}" for p in names)
+    words = "; ".join(f"{p} {others[p]}" for p in _preset_names())
     return f"default from --preset: {words}"
 
 
