@@ -79,7 +79,7 @@ MOVE_TURNS = {MOVE_FORWARD: 0, MOVE_RIGHT: 2, MOVE_BACKWARD: 4, MOVE_LEFT: 6}
 # The conditions a branch, a typed condition or a threshold test reads (the operand
 # of the bytecode's JNC and COND rows), and the two stacks of the stack nodes.
 C_HURT, C_SEES, C_SEEN, C_HURT_IT, C_WE_SEE, C_IWG_CLOSE, C_IHB_CLOSE, C_X_GT, C_Y_GT = range(9)
-C_CAN_SNEAK = 9  # the typed-stealth set's I_CAN_SNEAK_UP (no IF_ form in the untyped sets)
+C_CAN_SNEAK = 9  # I_CAN_SNEAK_UP (typed-stealth), IF_I_CAN_SNEAK_UP (stack-stealth)
 IHB, IWG = 0, 1
 
 NO_CELL = -1

@@ -60,7 +60,7 @@ PRESETS = {
 """Preset name -> settings (``argparse`` destinations -> values)."""
 
 _WALK_UP = {"cases": "approach", "curriculum": 300, "curriculum_floor": 0.0}
-_WALKERS = ("typed", "typed-sneak", "typed-stealth", "stack-sneak", "stack-stalk")
+_WALKERS = ("typed", "typed-sneak", "typed-stealth", "stack-sneak", "stack-stalk", "stack-stealth")
 SET_PRESETS = {("strong", name): _WALK_UP for name in _WALKERS}
 """(preset, set) -> the settings that preset changes for that primitive set (the typed
 sets and the stack sets with SNEAK_UP all walk up under ``strong``; for ``stack-sneak`` the

@@ -108,6 +108,9 @@ IF_WE_SEE_EACH_OTHER = _branch(
 )
 IF_IWG_CLOSE = _branch("IF_IWG_CLOSE", lambda b: b.close(b.top(b.good.iwg)), "IWG top near.")
 IF_IHB_CLOSE = _branch("IF_IHB_CLOSE", lambda b: b.close(b.top(b.good.ihb)), "IHB top near.")
+IF_I_CAN_SNEAK_UP = _branch(
+    "IF_I_CAN_SNEAK_UP", lambda b: b.can_sneak_up(), "If SNEAK_UP's step begins a hidden path."
+)
 
 
 def IFXGT(threshold, yes, no):  # noqa: N802

@@ -130,6 +130,7 @@ def _rows():
         Node("X_GT", c.X_GT, "xygt", "COND", codes.C_X_GT),
         Node("Y_GT", c.Y_GT, "xygt", "COND", codes.C_Y_GT),
         Node("I_CAN_SNEAK_UP", c.I_CAN_SNEAK_UP, "cond", "COND", codes.C_CAN_SNEAK),
+        Node("IF_I_CAN_SNEAK_UP", c.IF_I_CAN_SNEAK_UP, "branch", "JNC", codes.C_CAN_SNEAK),
         Node("CLOSE", c.CLOSE, "unary", "CLOSE_CELL"),
         Node("PUSH_IHB", c.PUSH_IHB, "unary", "PUSH_CELL", codes.IHB),
         Node("PUSH_IWG", c.PUSH_IWG, "unary", "PUSH_CELL", codes.IWG),

@@ -7,8 +7,9 @@ The paper's three sets (RULES section 7), and ours that add a node to one:
 - ``typed``: the strongly typed variant (``docs/programs.md``): conditions are
   booleans, actions are their own type (so the main tree always chooses one),
   cells are values, numbers are floats.
-- ``typed-sneak``, ``typed-stealth``, ``stack-sneak``, ``stack-stalk``: the typed or
-  stack set and SNEAK_UP (and I_CAN_SNEAK_UP, or DISTANCE_TO_ENEMY), ``docs/programs.md``.
+- ``typed-sneak``, ``typed-stealth``, ``stack-sneak``, ``stack-stalk``, ``stack-stealth``:
+  the typed or stack set and SNEAK_UP (and I_CAN_SNEAK_UP, or DISTANCE_TO_ENEMY, then
+  IF_I_CAN_SNEAK_UP), ``docs/programs.md``.
 
 Every tree's root is ``RETURN`` with five children: the main tree and the bodies
 of ADF1..ADF4. Node parameters (register index, relative direction, coordinate
@@ -260,6 +261,12 @@ distance to the enemy, so a walk-up by SNEAK_UP could not tell when to stop and 
 it, ``IFGTZ(SUBTRACT(DISTANCE_TO_ENEMY, 1.5), SNEAK_UP, SHOOT)`` is the typed set's
 walk-up."""
 
+STACK_STEALTH_NODES = {**STACK_STALK_NODES, "IF_I_CAN_SNEAK_UP": ((_N, _N), _N)}
+"""The stack-stalk set and IF_I_CAN_SNEAK_UP (``docs/programs.md``): the ``typed-stealth``
+set's I_CAN_SNEAK_UP in the stack set's form (child 1 where SNEAK_UP's step begins a path
+the enemy, as last seen, does not see, else child 2), so a stack-set walk-up can break off
+where it would walk into the enemy's sight."""
+
 ADF_NAMES = ("ADF1", "ADF2", "ADF3", "ADF4")
 
 
@@ -336,6 +343,11 @@ def make_stack_stalk_set(rules=DEFAULT_RULES):
     return _build("stack-stalk", STACK_STALK_NODES, Number, rules)
 
 
+def make_stack_stealth_set(rules=DEFAULT_RULES):
+    """Return a new ``stack-stealth`` set: the stack-stalk set and IF_I_CAN_SNEAK_UP."""
+    return _build("stack-stealth", STACK_STEALTH_NODES, Number, rules)
+
+
 PRIMITIVE_SETS = {
     "plain": make_plain_set,
     "stack": make_stack_set,
@@ -344,6 +356,7 @@ PRIMITIVE_SETS = {
     "typed-stealth": make_typed_stealth_set,
     "stack-sneak": make_stack_sneak_set,
     "stack-stalk": make_stack_stalk_set,
+    "stack-stealth": make_stack_stealth_set,
 }
 """Registry of primitive set factories by name."""
 

@@ -192,6 +192,11 @@ CONFIGS = {
         "stack-stalk",
         "(`stack-sneak` and DISTANCE_TO_ENEMY: a walk-up that can tell when to stop and shoot)",
     ),
+    **_walker_configs(
+        "stack-stealth",
+        "(`stack-stalk` and IF_I_CAN_SNEAK_UP: whether SNEAK_UP's step begins a path the enemy"
+        " does not see)",
+    ),
     "strong-polish": (
         "the `strong` preset, the best program polished every 100 generations (every guard"
         " edit of its actions raced on common battles, the winner kept)",

@@ -142,6 +142,19 @@ STACK_STALK_TREES = [
     "STORE_IN_REGISTER(4, DISTANCE_TO_ENEMY), 0.0, 0.0, 0.0)",
 ]
 
+STACK_STEALTH_TREES = [
+    # the stealth plan in the stack set: breaks off a mutual sighting where it can come
+    # round hidden, walks up unseen, shoots from close in; shoots blind now and then, so
+    # the facing it knows (and the hidden ways) change
+    "RETURN(IF_I_CAN_SEE_IT(IF_WE_SEE_EACH_OTHER(IFGTZ(SUBTRACT(DISTANCE_TO_ENEMY, 1.5), "
+    "IF_I_CAN_SNEAK_UP(SNEAK_UP, SHOOT), SHOOT), IFGTZ(SUBTRACT(DISTANCE_TO_ENEMY, 1.5), "
+    "IF_I_CAN_SNEAK_UP(SNEAK_UP, SHOOT), SHOOT)), IF_I_HAVE_SEEN_IT(DO_TWO(1, TURN_RIGHT, "
+    "IF_I_CAN_SNEAK_UP(SNEAK_UP, SHOOT)), DO_TWO(0, TURN_LEFT, IF_I_CAN_SNEAK_UP(SHOOT, "
+    "IFXGT(10, MOVE_FORWARD, IFGTZ(SUBTRACT(DISTANCE_TO_IWG, 1.5), MOVE_TO_IWG, DO_THREE(0, "
+    "TURN_RIGHT, PUSH_TARGET_POSITION(0, 9), MOVE_TO_IWG))))))), "
+    "0.0, 0.0, 0.0, 0.0)",
+]
+
 HAND_TREES = {
     "plain": PLAIN_TREES,
     "stack": STACK_TREES,
@@ -150,11 +163,13 @@ HAND_TREES = {
     "typed-stealth": STEALTH_TREES,
     "stack-sneak": STACK_SNEAK_TREES,
     "stack-stalk": STACK_STALK_TREES,
+    "stack-stealth": STACK_STEALTH_TREES,
 }
 INCLUDED = {  # trees of a set in another
     "stack": PLAIN_TREES,
     "stack-sneak": PLAIN_TREES + STACK_TREES,
     "stack-stalk": PLAIN_TREES + STACK_TREES + STACK_SNEAK_TREES,
+    "stack-stealth": PLAIN_TREES + STACK_TREES + STACK_SNEAK_TREES + STACK_STALK_TREES,
     "typed-sneak": TYPED_TREES,
     "typed-stealth": TYPED_TREES + SNEAK_TREES,
 }

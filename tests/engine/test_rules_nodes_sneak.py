@@ -161,3 +161,36 @@ def test_a_stack_stalker_walks_up_hidden_then_shoots():
         cells.append(xy(b, b.good.cell))
     assert actions == ["SNEAK_UP", "SNEAK_UP", "SNEAK_UP", "SHOOT"]
     assert cells[:3] == [(8, 3), (7, 2), (6, 2)]  # the hidden walk of SNEAK_UP above
+
+
+# IF_I_CAN_SNEAK_UP, the stack-stealth set's branch: I_CAN_SNEAK_UP in the stack set's form
+STEALTH = "stack-stealth"
+BRANCH = "IF_I_CAN_SNEAK_UP(SHOOT, MOVE_FORWARD)"
+
+
+def _branches(picture, good, bad):
+    b = scene(picture, good=good, bad=bad, main=BRANCH, pset=STEALTH, rules=NEVER_HIT)
+    return b, b.step()["action"]
+
+
+def test_if_i_can_sneak_up_takes_child_1_where_a_hidden_path_exists():
+    b, action = _branches(FLANK, good=W, bad=S)
+    assert b.good.seen and action == "SHOOT"
+
+
+def test_if_i_can_sneak_up_takes_child_2_where_sneak_up_would_walk_in():
+    b, action = _branches(CORRIDOR, good=W, bad=E)
+    assert b.good.seen and action == "MOVE_FORWARD"
+
+
+def test_if_i_can_sneak_up_takes_child_2_before_the_enemy_is_seen():
+    b, action = _branches(FLANK, good=E, bad=S)
+    assert not b.good.seen and action == "MOVE_FORWARD"
+
+
+def test_if_i_can_sneak_up_answers_as_i_can_sneak_up_does():
+    # the two sets' forms of the condition agree in every situation above
+    for picture, good, bad in ((FLANK, W, S), (CORRIDOR, W, E), (FLANK, E, S), (FLANK, N, E)):
+        _, typed = _asks(picture, good=good, bad=bad)
+        _, action = _branches(picture, good=good, bad=bad)
+        assert typed == (action == "SHOOT")

@@ -148,7 +148,9 @@ def test_check_limits_counts_nodes_and_height_as_deap_does():
 
 
 def test_unknown_set_name_lists_the_known_ones():
-    with pytest.raises(ValueError, match="plain, stack, stack-sneak, stack-stalk, typed"):
+    with pytest.raises(
+        ValueError, match="plain, stack, stack-sneak, stack-stalk, stack-stealth, typed"
+    ):
         sets.make_pset("stacks")
 
 
