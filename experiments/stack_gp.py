@@ -2,9 +2,10 @@
 
 Search settings come from ``--preset`` (default ``strong``, the study's best;
 ``--preset paper`` for the paper's). Under ``strong``, unless ``--set`` says
-otherwise, the run's set is ``stack-stalk``: the stack set with ``SNEAK_UP`` and
-``DISTANCE_TO_ENEMY``, so its soldiers can walk up (``docs/quality.md``, session
-20); ``--set stack`` or ``--preset paper`` runs the paper's stack set.
+otherwise, the run's set is ``stack-stealth``: the stack set with ``SNEAK_UP``,
+``DISTANCE_TO_ENEMY`` and ``IF_I_CAN_SNEAK_UP``, so its soldiers can walk up, and
+break off where they would walk into the enemy's sight (``docs/quality.md``, sessions
+20-21); ``--set stack`` or ``--preset paper`` runs the paper's stack set.
 
 Run as `python experiments/stack_gp.py` or distributed as `python -m scoop experiments/stack_gp.py`.
 """

@@ -399,7 +399,7 @@ def resolve_preset(args):
     The preset's settings are those for ``args.set_name``
     (:func:`.presets.settings_of`); a set left at its default (an
     :class:`~.settings.Unset`) becomes the one the preset runs in its place
-    (:func:`.presets.set_of`: ``stack-stalk`` for the stack set under ``strong``).
+    (:func:`.presets.set_of`: ``stack-stealth`` for the stack set under ``strong``).
     """
     name = getattr(args, "preset", None) or presets.DEFAULT_PRESET
     set_name = getattr(args, "set_name", None) or "stack"

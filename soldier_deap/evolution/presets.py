@@ -16,7 +16,7 @@ so an option given on the command line still wins over its preset.
   and which the stack set's own soldiers cannot use (they cannot walk up); the
   champion chosen by success among the hall of fame and the last population
   (:mod:`.champion`); and for stack GP's script, unless ``--set`` says otherwise,
-  the ``stack-stalk`` set (:data:`PRESET_SETS`).
+  the ``stack-stealth`` set (:data:`PRESET_SETS`).
 """
 
 PRESETS = {
@@ -67,11 +67,12 @@ sets and the stack sets with SNEAK_UP all walk up under ``strong``; for ``stack-
 settings gave 71.1% where the strong preset's own gave 64.5%, seed 801, ``docs/quality.md``,
 session 19)."""
 
-PRESET_SETS = {("strong", "stack"): "stack-stalk"}
+PRESET_SETS = {("strong", "stack"): "stack-stealth"}
 """(preset, a script's default set) -> the primitive set that preset runs in its place when
-``--set`` is not given and the run has no contexts: stack GP's script runs ``stack-stalk``
-(the stack set with SNEAK_UP and DISTANCE_TO_ENEMY) under ``strong``, the stack set under
-``paper`` (``docs/quality.md``, sessions 19 and 20). Contextual GP keeps its set."""
+``--set`` is not given and the run has no contexts: stack GP's script runs ``stack-stealth``
+(the stack set with SNEAK_UP, DISTANCE_TO_ENEMY and IF_I_CAN_SNEAK_UP) under ``strong``,
+the stack set under ``paper`` (``docs/quality.md``, sessions 19 to 21; ``stack-stalk``,
+without IF_I_CAN_SNEAK_UP, in session 20). Contextual GP keeps its set."""
 
 DEFAULT_PRESET = "strong"
 """The preset of ``soldier-deap evolve`` and ``experiments/*.py`` unless told otherwise."""

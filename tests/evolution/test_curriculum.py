@@ -128,7 +128,7 @@ def test_the_strong_preset_gives_the_typed_set_the_approach_cases_and_the_range_
 
     assert resolved(["--set", "typed"]) == ("approach", 300, 0.0)
     assert resolved(["--set", "stack"]) == resolved(["--set", "plain"]) == ("staged", 0, None)
-    # the default set, under strong the stack-stalk set in the stack set's place, walks up
+    # the default set, under strong the stack-stealth set in the stack set's place, walks up
     assert resolved([]) == ("approach", 300, 0.0)
     assert resolved(["--set", "typed", "--preset", "paper"]) == ("staged", 0, None)
     # what the command line says still wins over the preset
@@ -154,14 +154,14 @@ def test_the_strong_preset_gives_the_typed_set_the_approach_cases_and_the_range_
     assert "--set" not in options
 
 
-def test_under_strong_stack_gp_runs_the_stack_stalk_set_unless_told_otherwise():
+def test_under_strong_stack_gp_runs_the_stack_stealth_set_unless_told_otherwise():
     from soldier_deap.evolution import presets
 
     def resolved(name, *argv):
         args = resolve_preset(technique_parser(name).parse_args(list(argv)))
         return args.set_name, args.cases, args.curriculum
 
-    assert resolved("stack") == ("stack-stalk", "approach", 300)
+    assert resolved("stack") == ("stack-stealth", "approach", 300)
     assert resolved("stack", "--preset", "paper") == ("stack", "staged", 0)
     assert resolved("stack", "--set", "stack") == ("stack", "staged", 0)
     assert resolved("stack", "--set", "typed") == ("typed", "approach", 300)
@@ -171,6 +171,6 @@ def test_under_strong_stack_gp_runs_the_stack_stalk_set_unless_told_otherwise():
     assert presets.set_of("strong", "typed-sneak") == "typed-sneak"
     # the script's help says so
     helps = {a.dest: a.help for a in technique_parser("stack")._actions}
-    assert "strong stack-stalk; paper stack" in helps["set_name"]
+    assert "strong stack-stealth; paper stack" in helps["set_name"]
     helps = {a.dest: a.help for a in technique_parser("cgp-rooms")._actions}
     assert helps["set_name"] == "primitive set (default stack)"

@@ -170,7 +170,7 @@ def test_a_checkpoint_whose_settings_are_not_valid_is_refused_naming_it(tmp_path
     run(RunSettings(**TINY, out=str(tmp_path / "a"), quiet=True))
     path = tmp_path / "a" / "checkpoint.json"
     data = read_checkpoint(path)
-    own = GPConfig(set_name=data["meta"]["set"])  # the set the default ran (stack-stalk)
+    own = GPConfig(set_name=data["meta"]["set"])  # the set the default ran (stack-stealth)
     state, _ = load_checkpoint(path, make_toolbox(own, get_arena()))
     save_checkpoint(path, state, {**data["meta"], "population": -3})  # a whole file, digest too
     with pytest.raises(CheckpointError, match=rf"^{path}: its settings are not valid .*got -3"):
