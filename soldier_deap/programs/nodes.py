@@ -104,11 +104,12 @@ def _rows():
         "WE_SEE_EACH_OTHER": codes.C_WE_SEE,
         "IWG_CLOSE": codes.C_IWG_CLOSE,
         "IHB_CLOSE": codes.C_IHB_CLOSE,
+        "I_CAN_SNEAK_UP": codes.C_CAN_SNEAK,  # typed-stealth; IF_ form: stack-stealth
     }
     rows = [Node("RETURN", c.RETURN, "return")]
     rows += [Node(name, getattr(c, name), "leaf", op, a) for name, (op, a) in leaf.items()]
     rows += [Node(name, getattr(c, name), "cond", "COND", k) for name, k in conditions.items()]
-    # the plain and stack sets' IF_<condition> nodes test the same conditions
+    # the untyped sets' IF_<condition> nodes test the same conditions
     rows += [Node("IF_" + name, getattr(c, "IF_" + name), "branch", "JNC", k)
              for name, k in conditions.items()]  # fmt: skip
     rows += [Node(f"ADF{k + 1}", getattr(c, f"ADF{k + 1}"), "adf", "CALL", k) for k in range(4)]
@@ -129,8 +130,6 @@ def _rows():
         Node("TARGET_POSITION", c.TARGET_POSITION, "target", "CELL_TARGET"),
         Node("X_GT", c.X_GT, "xygt", "COND", codes.C_X_GT),
         Node("Y_GT", c.Y_GT, "xygt", "COND", codes.C_Y_GT),
-        Node("I_CAN_SNEAK_UP", c.I_CAN_SNEAK_UP, "cond", "COND", codes.C_CAN_SNEAK),
-        Node("IF_I_CAN_SNEAK_UP", c.IF_I_CAN_SNEAK_UP, "branch", "JNC", codes.C_CAN_SNEAK),
         Node("CLOSE", c.CLOSE, "unary", "CLOSE_CELL"),
         Node("PUSH_IHB", c.PUSH_IHB, "unary", "PUSH_CELL", codes.IHB),
         Node("PUSH_IWG", c.PUSH_IWG, "unary", "PUSH_CELL", codes.IWG),
